@@ -1,0 +1,45 @@
+# Every target creates or reuses the virtual environment in $(VENV) and installs what it needs.
+VENV ?= .venv
+PYTHON ?= python3
+# The CPU build of torch; override with e.g. `make test TORCH=torch` for any build your platform offers.
+TORCH ?= torch==2.13.0
+BIN := $(VENV)/bin
+SUITE ?= quick
+JOBS ?= 2
+
+.PHONY: test test-all lint format type bench demo clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+
+$(VENV)/.installed: pyproject.toml | $(BIN)/python
+	$(BIN)/pip install -q "$(TORCH)"
+	$(BIN)/pip install -q -e ".[dev,bench]"
+	touch $@
+
+test: $(VENV)/.installed
+	$(BIN)/python -m pytest -m "not slow" -q
+
+test-all: $(VENV)/.installed
+	$(BIN)/python -m pytest -q
+
+lint: $(VENV)/.installed
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+format: $(VENV)/.installed
+	$(BIN)/ruff check --fix .
+	$(BIN)/ruff format .
+
+type: $(VENV)/.installed
+	$(BIN)/mypy
+
+bench: $(VENV)/.installed
+	$(BIN)/python -m benchmarks.suite --suite $(SUITE) --jobs $(JOBS)
+
+demo: $(VENV)/.installed
+	$(BIN)/python -m benchmarks.demo
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .mypy_cache

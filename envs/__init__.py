@@ -1,0 +1,28 @@
+"""Reward-free benchmark environments for sb3-rfpg, installed as ``sb3_rfpg_envs``.
+
+Importing this package registers the environments with Gymnasium, as ``gymnasium/envs/__init__.py`` does.
+"""
+
+from gymnasium.envs.registration import register
+
+from sb3_rfpg_envs.continuous_frozen_lake import ContinuousFrozenLakeEnv
+
+__all__ = ["ContinuousFrozenLakeEnv"]
+
+# The shortest safe path from S to G is about 6 cells (20 steps at 0.3 cells per step) on the 4x4 lake
+# and about 14 cells (50 steps) on the 8x8 lake: the time limits leave a factor of 4 or more.
+register(
+    id="ContinuousFrozenLake-v0",
+    entry_point="sb3_rfpg_envs.continuous_frozen_lake:ContinuousFrozenLakeEnv",
+    kwargs={"map_name": "4x4"},
+    max_episode_steps=100,
+    reward_threshold=0.9,
+)
+
+register(
+    id="ContinuousFrozenLake8x8-v0",
+    entry_point="sb3_rfpg_envs.continuous_frozen_lake:ContinuousFrozenLakeEnv",
+    kwargs={"map_name": "8x8"},
+    max_episode_steps=200,
+    reward_threshold=0.9,
+)

@@ -1,0 +1,17 @@
+import os
+
+from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
+from sb3_rfpg.policies import RFPGPolicy
+from sb3_rfpg.rfpg import RFPG
+
+# Read the version from a single source
+version_file = os.path.join(os.path.dirname(__file__), "version.txt")
+with open(version_file) as file_handler:
+    __version__ = file_handler.read().strip()
+
+__all__ = [
+    "RFPG",
+    "RFPGPolicy",
+    "StateQuantityReplayBuffer",
+    "StateQuantitySamples",
+]

@@ -1,0 +1,290 @@
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BaseModel, BasePolicy
+from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_mlp
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from stable_baselines3.td3.policies import Actor
+from torch import nn
+
+NET_ARCH_KEYS = ("pi", "vf", "pn")
+
+
+def _box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and half-width of each observation coordinate; (0, 1) where a bound is infinite."""
+    low = np.asarray(observation_space.low, dtype=np.float64).ravel()
+    high = np.asarray(observation_space.high, dtype=np.float64).ravel()
+    finite = np.isfinite(low) & np.isfinite(high) & (high > low)
+    centre = np.where(finite, (low + high) / 2.0, 0.0)
+    half_width = np.where(finite, (high - low) / 2.0, 1.0)
+    return centre.astype(np.float32), half_width.astype(np.float32)
+
+
+class BoxNormalizeExtractor(BaseFeaturesExtractor):
+    """
+    Flattens a Box observation and maps it to [-1, 1] with the space's bounds, where they are finite
+    (coordinates with an infinite bound pass through unchanged).
+
+    :param observation_space: a Box observation space
+    """
+
+    def __init__(self, observation_space: spaces.Box) -> None:
+        if not isinstance(observation_space, spaces.Box):
+            raise NotImplementedError(
+                f"RFPG supports Box observation spaces only, got {observation_space}; "
+                "flatten Dict observations with gymnasium.wrappers.FlattenObservation"
+            )
+        super().__init__(observation_space, int(np.prod(observation_space.shape)))
+        centre, half_width = _box_bounds(observation_space)
+        self.register_buffer("centre", th.as_tensor(centre))
+        self.register_buffer("half_width", th.as_tensor(half_width))
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        return (th.flatten(observations, start_dim=1) - self.centre) / self.half_width
+
+
+class ValueNet(BaseModel):
+    """
+    State-value network G(s) of eq. 5 and 6, as ``n_values`` independent heads.
+
+    The head is linear: the value targets are clipped to [-1, 1] instead (eq. 5), so that a saturated tanh
+    cannot flatten G and take the actor's gradient away.
+
+    :param observation_space: Observation space
+    :param action_space: Action space (unused, kept for ``BaseModel``)
+    :param net_arch: hidden layer sizes
+    :param features_extractor: shared features extractor of all heads
+    :param features_dim: number of features
+    :param activation_fn: activation function
+    :param normalize_images: whether to normalize images (unused for Box observations)
+    :param n_values: number of value heads; their minimum is the target (clipped double learning, as in TD3)
+    """
+
+    features_extractor: BaseFeaturesExtractor
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        n_values: int = 2,
+    ):
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.n_values = n_values
+        self.value_networks = nn.ModuleList(
+            [nn.Sequential(*create_mlp(features_dim, 1, net_arch, activation_fn)) for _ in range(n_values)]
+        )
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """:return: the value of every head, shape (batch, n_values)"""
+        features = self.extract_features(obs, self.features_extractor)
+        return th.cat([value_net(features) for value_net in self.value_networks], dim=1)
+
+
+class PredictionNet(BaseModel):
+    """
+    Prediction network P(s, a) -> s' of eq. 7: the agent's model of the environment.
+
+    It predicts the change of the observation, normalised by the observation space's half-widths,
+    which is better conditioned than predicting s' itself; ``forward`` returns s' in observation units.
+
+    :param observation_space: Observation space (a Box)
+    :param action_space: Action space
+    :param net_arch: hidden layer sizes
+    :param features_extractor: features extractor for the observation
+    :param features_dim: number of features
+    :param activation_fn: activation function
+    :param normalize_images: whether to normalize images (unused for Box observations)
+    """
+
+    features_extractor: BaseFeaturesExtractor
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+    ):
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.obs_shape = observation_space.shape
+        obs_dim = int(np.prod(observation_space.shape))
+        _, half_width = _box_bounds(observation_space)
+        self.register_buffer("half_width", th.as_tensor(half_width))
+        self.register_buffer("low", th.as_tensor(np.asarray(observation_space.low, dtype=np.float32).ravel()))
+        self.register_buffer("high", th.as_tensor(np.asarray(observation_space.high, dtype=np.float32).ravel()))
+        self.delta_net = nn.Sequential(
+            *create_mlp(features_dim + get_action_dim(action_space), obs_dim, net_arch, activation_fn)
+        )
+
+    def predict_delta(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """:return: the predicted (s' - s) / half_width, shape (batch, obs_dim)"""
+        features = self.extract_features(obs, self.features_extractor)
+        return self.delta_net(th.cat([features, actions], dim=1))
+
+    def delta_target(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        """:return: the label of eq. 7 in the units of ``predict_delta``, shape (batch, obs_dim)"""
+        return (th.flatten(next_obs, start_dim=1) - th.flatten(obs, start_dim=1)) / self.half_width
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """:return: the predicted next observation p = P(s, a), clipped to the observation space"""
+        next_obs = th.flatten(obs, start_dim=1) + self.predict_delta(obs, actions) * self.half_width
+        next_obs = th.clamp(next_obs, self.low, self.high)
+        return next_obs.reshape((-1, *self.obs_shape))
+
+
+class RFPGPolicy(BasePolicy):
+    """
+    Policy class of RFPG: the action network A and its target, the state-value network G and its target,
+    and the prediction network P.
+
+    :param observation_space: Observation space (a Box)
+    :param action_space: Action space (a Box)
+    :param lr_schedule: Learning rate schedule (could be constant)
+    :param net_arch: hidden layer sizes of every network (a list), or one list per network in a dict
+        with the keys ``pi`` (action network A), ``vf`` (value network G) and ``pn`` (prediction network P)
+    :param activation_fn: Activation function
+    :param features_extractor_class: Features extractor; the default maps Box bounds to [-1, 1]
+    :param features_extractor_kwargs: Keyword arguments to pass to the features extractor
+    :param normalize_images: Whether to normalize images or not, dividing by 255.0 (True by default)
+    :param optimizer_class: The optimizer to use, ``th.optim.Adam`` by default
+    :param optimizer_kwargs: Additional keyword arguments, excluding the learning rate, to pass to the optimizer
+    :param n_values: Number of value heads in G; the value target takes their minimum
+    """
+
+    actor: Actor
+    actor_target: Actor
+    value_net: ValueNet
+    value_net_target: ValueNet
+    predictor: PredictionNet
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        features_extractor_class: type[BaseFeaturesExtractor] = BoxNormalizeExtractor,
+        features_extractor_kwargs: dict[str, Any] | None = None,
+        normalize_images: bool = True,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+        n_values: int = 2,
+    ):
+        if not isinstance(observation_space, spaces.Box):
+            raise NotImplementedError(
+                f"RFPG supports Box observation spaces only, got {type(observation_space).__name__}: the prediction "
+                "network predicts s' as a vector. Flatten Dict observations with gymnasium.wrappers.FlattenObservation."
+            )
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor_class,
+            features_extractor_kwargs,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            squash_output=True,
+            normalize_images=normalize_images,
+        )
+        if net_arch is None:
+            net_arch = [64, 64]
+        if isinstance(net_arch, dict):
+            unknown = set(net_arch) - set(NET_ARCH_KEYS)
+            if unknown:
+                raise ValueError(f"Unknown net_arch keys {sorted(unknown)}: use 'pi' (A), 'vf' (G) and 'pn' (P)")
+            self.arches = {key: list(net_arch.get(key, [64, 64])) for key in NET_ARCH_KEYS}
+        else:
+            self.arches = {key: list(net_arch) for key in NET_ARCH_KEYS}
+        self.net_arch = net_arch
+        self.activation_fn = activation_fn
+        self.n_values = n_values
+        self._build(lr_schedule)
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        # Algorithm 1 line 1: initialise A, P and G with random weights
+        self.actor = self.make_actor()
+        self.value_net = self.make_value_net()
+        self.predictor = self.make_predictor()
+        # Algorithm 1 line 2: the targets start as copies
+        self.actor_target = self.make_actor()
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.value_net_target = self.make_value_net()
+        self.value_net_target.load_state_dict(self.value_net.state_dict())
+
+        for network in (self.actor, self.value_net, self.predictor):
+            network.optimizer = self.optimizer_class(
+                network.parameters(),
+                lr=lr_schedule(1),  # type: ignore[call-arg]
+                **self.optimizer_kwargs,
+            )
+        # Target networks are always in eval mode
+        self.actor_target.set_training_mode(False)
+        self.value_net_target.set_training_mode(False)
+
+    def _net_kwargs(self, key: str) -> dict[str, Any]:
+        features_extractor = self.make_features_extractor()
+        return dict(
+            observation_space=self.observation_space,
+            action_space=self.action_space,
+            net_arch=self.arches[key],
+            features_extractor=features_extractor,
+            features_dim=features_extractor.features_dim,
+            activation_fn=self.activation_fn,
+            normalize_images=self.normalize_images,
+        )
+
+    def make_actor(self) -> Actor:
+        return Actor(**self._net_kwargs("pi")).to(self.device)
+
+    def make_value_net(self) -> ValueNet:
+        return ValueNet(**self._net_kwargs("vf"), n_values=self.n_values).to(self.device)
+
+    def make_predictor(self) -> PredictionNet:
+        return PredictionNet(**self._net_kwargs("pn")).to(self.device)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            dict(
+                net_arch=self.net_arch,
+                activation_fn=self.activation_fn,
+                n_values=self.n_values,
+                lr_schedule=self._dummy_schedule,  # not needed for loading the policy alone
+                optimizer_class=self.optimizer_class,
+                optimizer_kwargs=self.optimizer_kwargs,
+                features_extractor_class=self.features_extractor_class,
+                features_extractor_kwargs=self.features_extractor_kwargs,
+            )
+        )
+        return data
+
+    def forward(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self._predict(observation, deterministic=deterministic)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        # The action network is deterministic; exploration (eps-greedy, action noise) is added by the algorithm
+        return self.actor(observation)
+
+    def set_training_mode(self, mode: bool) -> None:
+        self.actor.set_training_mode(mode)
+        self.value_net.set_training_mode(mode)
+        self.predictor.set_training_mode(mode)
+        self.training = mode
+
+
+MlpPolicy = RFPGPolicy

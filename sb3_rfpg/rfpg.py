@@ -1,0 +1,330 @@
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import FloatSchedule, polyak_update
+from torch.nn import functional as F
+
+from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
+from sb3_rfpg.policies import Actor, MlpPolicy, PredictionNet, RFPGPolicy, ValueNet
+
+SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
+
+VALUE_TARGETS = ("predicted", "sampled")
+
+
+class RFPG(OffPolicyAlgorithm):
+    """
+    Reward-Free Policy Gradient (RFPG)
+    Paper: "Reward-Free Reinforcement Learning Algorithm Using Prediction Network", Yu, Feng and Liu.
+
+    RFPG reads no reward. The environment reports the state quantity w of eq. 3 in ``info["state_quantity"]``
+    (+1 for a target state, -1 for a failure state, 0 otherwise). Three networks learn from it: the prediction
+    network P(s, a) -> s' (eq. 7), the state-value network G(s) (eq. 5 and 6) and the action network A(s),
+    trained to maximise G(P(s, A(s))) (eq. 4). A and G have soft-updated targets (Algorithm 1, line 12).
+    ``docs/algorithm.md`` maps every equation and line of Algorithm 1 to this file and states each reading
+    of the paper, with the measurements behind it.
+
+    :param policy: The policy model to use (MlpPolicy)
+    :param env: The environment to learn from (if registered in Gym, can be str). It must report
+        ``info["state_quantity"]`` on every step.
+    :param learning_rate: learning rate for the Adam optimizers of A, G and P;
+        it can be a function of the current progress remaining (from 1 to 0)
+    :param buffer_size: size of the replay buffer (the paper's experience pool R)
+    :param learning_starts: how many steps of uniformly random actions to collect before learning starts
+    :param batch_size: Minibatch size n of each gradient update (Algorithm 1, line 8)
+    :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
+    :param gamma: the discount ("attenuation coefficient") of eq. 5
+    :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
+        like ``(5, "step")`` or ``(2, "episode")``.
+    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
+        Set to ``-1`` means to do as many gradient steps as steps done in the environment during the rollout.
+    :param exploration_rate: epsilon of the epsilon-greedy exploration (Algorithm 1, line 6): the probability of
+        a uniformly random action instead of the action network's. A float, or a schedule of the progress
+        remaining (from 1 to 0).
+    :param action_noise: optional action noise added to the action network's action (when it is taken)
+    :param value_target: the bootstrapped value target of a general state s (eq. 6): ``"predicted"`` uses
+        gamma * G-target(P(s, A-target(s))), the paper's reading; ``"sampled"`` uses gamma * G-target(s')
+        with the sampled next state s' (TD(0) on the behaviour data)
+    :param target_policy_noise: Standard deviation of the Gaussian noise on A-target's action inside the
+        value target (target policy smoothing, as in TD3); 0 disables it
+    :param target_noise_clip: Limit for absolute value of the target policy smoothing noise
+    :param n_action_samples: number of uniformly random actions compared with A(s) under G(P(s, .)) in the
+        policy-improvement term of the actor loss; 0 disables the term (pure eq. 4)
+    :param improvement_coef: weight of the policy-improvement term
+    :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
+        (a subclass of ``StateQuantityReplayBuffer``, the default)
+    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
+    :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer
+        at a cost of more complexity.
+    :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
+        the reported success rate, mean episode length, and mean reward over
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch``
+    :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or wrappers used), 2 for
+        debug messages
+    :param seed: Seed for the pseudo random generators
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+        Setting it to auto, the code will be run on the GPU if possible.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+    }
+    policy: RFPGPolicy
+    actor: Actor
+    actor_target: Actor
+    value_net: ValueNet
+    value_net_target: ValueNet
+    predictor: PredictionNet
+
+    def __init__(
+        self,
+        policy: str | type[RFPGPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-3,
+        buffer_size: int = 1_000_000,  # 1e6
+        learning_starts: int = 1000,
+        batch_size: int = 256,
+        tau: float = 0.005,
+        gamma: float = 0.95,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        exploration_rate: float | Schedule = 0.1,
+        action_noise: ActionNoise | None = None,
+        value_target: str = "predicted",
+        target_policy_noise: float = 0.2,
+        target_noise_clip: float = 0.5,
+        n_action_samples: int = 16,
+        improvement_coef: float = 1.0,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        if replay_buffer_class is None:
+            replay_buffer_class = StateQuantityReplayBuffer
+        if not issubclass(replay_buffer_class, StateQuantityReplayBuffer):
+            raise ValueError(
+                f"RFPG learns from the state quantity, not the reward: replay_buffer_class must be a subclass of "
+                f"sb3_rfpg.StateQuantityReplayBuffer, got {replay_buffer_class.__name__}"
+            )
+        if value_target not in VALUE_TARGETS:
+            raise ValueError(f"value_target must be one of {VALUE_TARGETS}, got {value_target!r}")
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size,
+            learning_starts,
+            batch_size,
+            tau,
+            gamma,
+            train_freq,
+            gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=(spaces.Box,),
+            support_multi_env=True,
+        )
+        self.exploration_rate = exploration_rate
+        self.value_target = value_target
+        self.target_policy_noise = target_policy_noise
+        self.target_noise_clip = target_noise_clip
+        self.n_action_samples = n_action_samples
+        self.improvement_coef = improvement_coef
+
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        if not isinstance(self.observation_space, spaces.Box):
+            raise NotImplementedError(
+                f"RFPG supports Box observation spaces only, got {type(self.observation_space).__name__}: the prediction "
+                "network predicts s' as a vector. Flatten Dict observations with gymnasium.wrappers.FlattenObservation."
+            )
+        super()._setup_model()
+        self._create_aliases()
+        self.exploration_schedule = FloatSchedule(self.exploration_rate)
+        self.current_exploration_rate = self.exploration_schedule(1.0)
+
+    def _create_aliases(self) -> None:
+        self.actor = self.policy.actor
+        self.actor_target = self.policy.actor_target
+        self.value_net = self.policy.value_net
+        self.value_net_target = self.policy.value_net_target
+        self.predictor = self.policy.predictor
+
+    def _on_step(self) -> None:
+        self.current_exploration_rate = self.exploration_schedule(self._current_progress_remaining)
+        self.logger.record("rollout/exploration_rate", self.current_exploration_rate)
+
+    def _sample_action(
+        self,
+        learning_starts: int,
+        action_noise: ActionNoise | None = None,
+        n_envs: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        # Algorithm 1 line 6: epsilon-greedy. With probability epsilon, a uniformly random action per env.
+        action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+        explore = np.random.random(n_envs) < self.current_exploration_rate
+        if explore.any():
+            random_action = np.array([self.action_space.sample() for _ in range(n_envs)])
+            action = np.where(explore[:, None], random_action, action)
+            buffer_action = np.where(explore[:, None], self.policy.scale_action(random_action), buffer_action)
+        return action, buffer_action
+
+    def _value_targets(self, replay_data: StateQuantitySamples) -> th.Tensor:
+        """
+        Bootstrapped value targets of the sampled states s (eq. 5 for general states), shape (batch, 1).
+
+        Must be called under ``th.no_grad()``.
+        """
+        if self.value_target == "predicted":
+            # The state the target policy is predicted to reach: p = P(s, A-target(s) + clipped noise)
+            target_actions = self.actor_target(replay_data.observations)
+            if self.target_policy_noise > 0:
+                noise = th.randn_like(target_actions) * self.target_policy_noise
+                target_actions = (target_actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
+            next_values = self.value_net_target(self.predictor(replay_data.observations, target_actions))
+            next_values = next_values.min(dim=1, keepdim=True).values
+        else:
+            # TD(0) on the sampled transition: a special next state contributes its own w
+            next_values = self.value_net_target(replay_data.next_observations).min(dim=1, keepdim=True).values
+            special = self._special_mask(replay_data)
+            next_values = th.where(special, replay_data.state_quantities / self.gamma, next_values)
+        # eq. 5: V(s) = gamma * V(s'), bounded by the special states' values
+        return (self.gamma * next_values).clamp(-1.0, 1.0)
+
+    @staticmethod
+    def _special_mask(replay_data: StateQuantitySamples) -> th.Tensor:
+        """Next states whose value is their own w: terminal states and targets or failures (w != 0), (batch, 1)."""
+        return (replay_data.dones > 0) | (replay_data.state_quantities != 0)
+
+    def _improvement_actions(self, observations: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """
+        The best of ``n_action_samples`` uniformly random actions under G(P(s, .)) and its value, shapes
+        (batch, action_dim) and (batch, 1). Must be called under ``th.no_grad()``.
+        """
+        batch_size, n_samples = observations.shape[0], self.n_action_samples
+        candidates = th.rand((batch_size, n_samples, get_action_dim(self.action_space)), device=self.device) * 2 - 1
+        repeated_obs = observations.repeat_interleave(n_samples, dim=0)
+        values = self.value_net(self.predictor(repeated_obs, candidates.reshape(batch_size * n_samples, -1)))
+        values = values.min(dim=1).values.reshape(batch_size, n_samples)
+        best_values, best_idx = values.max(dim=1, keepdim=True)
+        return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        # Switch to train mode (this affects batch norm / dropout)
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer, self.value_net.optimizer, self.predictor.optimizer])
+
+        prediction_losses, value_losses, actor_losses = [], [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            # Algorithm 1 line 8: take n samples (s, a, s', w) from the experience pool
+            replay_data: StateQuantitySamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr,assignment]
+            observations = replay_data.observations
+
+            # Optimize the prediction network P, line 11, eq. 7: (s' - P(s, a))^2, in normalised delta units
+            predicted_delta = self.predictor.predict_delta(observations, replay_data.actions)
+            prediction_loss = F.mse_loss(
+                predicted_delta, self.predictor.delta_target(observations, replay_data.next_observations)
+            )
+            prediction_losses.append(prediction_loss.item())
+            self.predictor.optimizer.zero_grad()
+            prediction_loss.backward()
+            self.predictor.optimizer.step()
+
+            with th.no_grad():
+                # eq. 5: general states are regressed to gamma * G-target(p), special states to their own w
+                value_targets = self._value_targets(replay_data)  # (batch, 1)
+                special = self._special_mask(replay_data).squeeze(1)  # (batch,)
+                if self.n_action_samples > 0:
+                    improvement_actions, improvement_values = self._improvement_actions(observations)
+
+            # Optimize the value network G, line 9, eq. 6: (target - G(s))^2 for every head
+            n_special = int(special.sum())
+            values = self.value_net(
+                th.cat([observations, replay_data.next_observations[special]])
+            )  # (batch + n_special, n_values)
+            value_loss = F.mse_loss(values[:batch_size], value_targets.expand(-1, values.shape[1]))
+            if n_special > 0:
+                special_targets = replay_data.state_quantities[special].expand(-1, values.shape[1])
+                value_loss = value_loss + F.mse_loss(values[batch_size:], special_targets)
+            value_losses.append(value_loss.item())
+            self.value_net.optimizer.zero_grad()
+            value_loss.backward()
+            self.value_net.optimizer.step()
+
+            # Optimize the action network A, line 10, eq. 4: -G(P(s, A(s))); the gradient flows through P and G,
+            # but only A's optimizer steps (P's and G's gradients are cleared before their own updates)
+            actions = self.actor(observations)
+            action_values = self.value_net(self.predictor(observations, actions)).min(dim=1, keepdim=True).values
+            actor_loss = -action_values.mean()
+            if self.n_action_samples > 0:
+                # Policy improvement: pull A(s) towards a sampled action that G(P(s, .)) rates higher
+                better = (improvement_values > action_values.detach()).float()
+                improvement_loss = (better * (actions - improvement_actions) ** 2).sum(dim=1, keepdim=True).mean()
+                actor_loss = actor_loss + self.improvement_coef * improvement_loss
+            actor_losses.append(actor_loss.item())
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor.optimizer.step()
+
+            # Line 12: soft update of G-target and A-target
+            polyak_update(self.value_net.parameters(), self.value_net_target.parameters(), self.tau)
+            polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/prediction_loss", np.mean(prediction_losses))
+        self.logger.record("train/value_loss", np.mean(value_losses))
+        self.logger.record("train/actor_loss", np.mean(actor_losses))
+
+    def learn(
+        self: SelfRFPG,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "RFPG",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfRFPG:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "actor", "actor_target", "value_net", "value_net_target", "predictor"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts = ["policy", "actor.optimizer", "value_net.optimizer", "predictor.optimizer"]
+        return state_dicts, []
