@@ -3,6 +3,7 @@ import os
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
 from sb3_rfpg.policies import RFPGPolicy
 from sb3_rfpg.rfpg import RFPG
+from sb3_rfpg.wrappers import StateQuantityWrapper
 
 # Read the version from a single source
 version_file = os.path.join(os.path.dirname(__file__), "version.txt")
@@ -14,4 +15,5 @@ __all__ = [
     "RFPGPolicy",
     "StateQuantityReplayBuffer",
     "StateQuantitySamples",
+    "StateQuantityWrapper",
 ]

@@ -39,8 +39,8 @@ def read_state_quantities(infos: list[dict[str, Any]]) -> np.ndarray:
             w = float("nan")
         if not (np.isfinite(w) and -1.0 <= w <= 1.0):
             raise ValueError(
-                f"info['{STATE_QUANTITY_KEY}'] must be a finite number in [-1, 1] (eq. 3: +1 target, -1 failure, 0 otherwise), "
-                f"env {env_idx} reported {value!r}"
+                f"info['{STATE_QUANTITY_KEY}'] must be a finite number in [-1, 1] (eq. 3: +1 target, -1 failure, "
+                f"0 otherwise), env {env_idx} reported {value!r}"
             )
         quantities[env_idx] = w
     return quantities

@@ -13,6 +13,15 @@ from torch import nn
 NET_ARCH_KEYS = ("pi", "vf", "pn")
 
 
+def check_box_observation_space(observation_space: spaces.Space) -> None:
+    """:raises NotImplementedError: RFPG's prediction network predicts s' as a vector, so s must be a Box"""
+    if not isinstance(observation_space, spaces.Box):
+        raise NotImplementedError(
+            f"RFPG supports Box observation spaces only, got {type(observation_space).__name__}: the prediction network "
+            "predicts s' as a vector. Flatten Dict observations with gymnasium.wrappers.FlattenObservation."
+        )
+
+
 def _box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     """Centre and half-width of each observation coordinate; (0, 1) where a bound is infinite."""
     low = np.asarray(observation_space.low, dtype=np.float64).ravel()
@@ -32,11 +41,7 @@ class BoxNormalizeExtractor(BaseFeaturesExtractor):
     """
 
     def __init__(self, observation_space: spaces.Box) -> None:
-        if not isinstance(observation_space, spaces.Box):
-            raise NotImplementedError(
-                f"RFPG supports Box observation spaces only, got {observation_space}; "
-                "flatten Dict observations with gymnasium.wrappers.FlattenObservation"
-            )
+        check_box_observation_space(observation_space)
         super().__init__(observation_space, int(np.prod(observation_space.shape)))
         centre, half_width = _box_bounds(observation_space)
         self.register_buffer("centre", th.as_tensor(centre))
@@ -164,6 +169,8 @@ class RFPGPolicy(BasePolicy):
     :param optimizer_class: The optimizer to use, ``th.optim.Adam`` by default
     :param optimizer_kwargs: Additional keyword arguments, excluding the learning rate, to pass to the optimizer
     :param n_values: Number of value heads in G; the value target takes their minimum
+    :param observation_bounds: ``(low, high)`` of the observations the networks see, when they differ from the
+        observation space's bounds (RFPG sets it to ``(-clip_obs, clip_obs)`` under ``VecNormalize``)
     """
 
     actor: Actor
@@ -185,12 +192,9 @@ class RFPGPolicy(BasePolicy):
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
         n_values: int = 2,
+        observation_bounds: tuple[float, float] | None = None,
     ):
-        if not isinstance(observation_space, spaces.Box):
-            raise NotImplementedError(
-                f"RFPG supports Box observation spaces only, got {type(observation_space).__name__}: the prediction "
-                "network predicts s' as a vector. Flatten Dict observations with gymnasium.wrappers.FlattenObservation."
-            )
+        check_box_observation_space(observation_space)
         super().__init__(
             observation_space,
             action_space,
@@ -213,6 +217,12 @@ class RFPGPolicy(BasePolicy):
         self.net_arch = net_arch
         self.activation_fn = activation_fn
         self.n_values = n_values
+        self.observation_bounds = observation_bounds
+        # The space the networks normalise with and the prediction network clips to
+        self.network_observation_space = observation_space
+        if observation_bounds is not None:
+            low, high = observation_bounds
+            self.network_observation_space = spaces.Box(low, high, shape=observation_space.shape, dtype=np.float32)
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
@@ -237,9 +247,9 @@ class RFPGPolicy(BasePolicy):
         self.value_net_target.set_training_mode(False)
 
     def _net_kwargs(self, key: str) -> dict[str, Any]:
-        features_extractor = self.make_features_extractor()
+        features_extractor = self.features_extractor_class(self.network_observation_space, **self.features_extractor_kwargs)
         return dict(
-            observation_space=self.observation_space,
+            observation_space=self.network_observation_space,
             action_space=self.action_space,
             net_arch=self.arches[key],
             features_extractor=features_extractor,
@@ -264,6 +274,7 @@ class RFPGPolicy(BasePolicy):
                 net_arch=self.net_arch,
                 activation_fn=self.activation_fn,
                 n_values=self.n_values,
+                observation_bounds=self.observation_bounds,
                 lr_schedule=self._dummy_schedule,  # not needed for loading the policy alone
                 optimizer_class=self.optimizer_class,
                 optimizer_kwargs=self.optimizer_kwargs,

@@ -10,14 +10,15 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, polyak_update
+from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
-from sb3_rfpg.policies import Actor, MlpPolicy, PredictionNet, RFPGPolicy, ValueNet
+from sb3_rfpg.policies import Actor, MlpPolicy, PredictionNet, RFPGPolicy, ValueNet, check_box_observation_space
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
-VALUE_TARGETS = ("predicted", "sampled")
+VALUE_TARGETS = ("predicted", "best", "sampled")
 
 
 class RFPG(OffPolicyAlgorithm):
@@ -51,8 +52,9 @@ class RFPG(OffPolicyAlgorithm):
         remaining (from 1 to 0).
     :param action_noise: optional action noise added to the action network's action (when it is taken)
     :param value_target: the bootstrapped value target of a general state s (eq. 6): ``"predicted"`` uses
-        gamma * G-target(P(s, A-target(s))), the paper's reading; ``"sampled"`` uses gamma * G-target(s')
-        with the sampled next state s' (TD(0) on the behaviour data)
+        gamma * G-target(P(s, A-target(s))), the paper's reading; ``"best"`` the larger of that and
+        gamma * G-target(P(s, a)) for the best of ``n_action_samples`` random actions a (a value-iteration step);
+        ``"sampled"`` uses gamma * G-target(s') with the sampled next state s' (TD(0) on the behaviour data)
     :param target_policy_noise: Standard deviation of the Gaussian noise on A-target's action inside the
         value target (target policy smoothing, as in TD3); 0 disables it
     :param target_noise_clip: Limit for absolute value of the target policy smoothing noise
@@ -125,6 +127,8 @@ class RFPG(OffPolicyAlgorithm):
             )
         if value_target not in VALUE_TARGETS:
             raise ValueError(f"value_target must be one of {VALUE_TARGETS}, got {value_target!r}")
+        if value_target == "best" and n_action_samples < 1:
+            raise ValueError("value_target='best' compares sampled actions: set n_action_samples >= 1")
         super().__init__(
             policy,
             env,
@@ -160,16 +164,21 @@ class RFPG(OffPolicyAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
+    @staticmethod
+    def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:
+        vec_env = OffPolicyAlgorithm._wrap_env(env, verbose, monitor_wrapper)
+        check_box_observation_space(vec_env.observation_space)
+        return vec_env
+
     def _setup_model(self) -> None:
-        if not isinstance(self.observation_space, spaces.Box):
-            raise NotImplementedError(
-                f"RFPG supports Box observation spaces only, got {type(self.observation_space).__name__}: the prediction "
-                "network predicts s' as a vector. Flatten Dict observations with gymnasium.wrappers.FlattenObservation."
-            )
+        vec_normalize = self._vec_normalize_env
+        if vec_normalize is not None and vec_normalize.norm_obs:
+            # The networks see normalised observations, bounded by clip_obs instead of the space's bounds
+            self.policy_kwargs.setdefault("observation_bounds", (-vec_normalize.clip_obs, vec_normalize.clip_obs))
         super()._setup_model()
         self._create_aliases()
         self.exploration_schedule = FloatSchedule(self.exploration_rate)
-        self.current_exploration_rate = self.exploration_schedule(1.0)
+        self.current_exploration_rate = self.exploration_schedule(self._current_progress_remaining)
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -203,7 +212,7 @@ class RFPG(OffPolicyAlgorithm):
 
         Must be called under ``th.no_grad()``.
         """
-        if self.value_target == "predicted":
+        if self.value_target in ("predicted", "best"):
             # The state the target policy is predicted to reach: p = P(s, A-target(s) + clipped noise)
             target_actions = self.actor_target(replay_data.observations)
             if self.target_policy_noise > 0:
@@ -211,6 +220,9 @@ class RFPG(OffPolicyAlgorithm):
                 target_actions = (target_actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
             next_values = self.value_net_target(self.predictor(replay_data.observations, target_actions))
             next_values = next_values.min(dim=1, keepdim=True).values
+            if self.value_target == "best":
+                _, sampled_values = self._best_sampled_actions(replay_data.observations, self.value_net_target)
+                next_values = th.maximum(next_values, sampled_values)
         else:
             # TD(0) on the sampled transition: a special next state contributes its own w
             next_values = self.value_net_target(replay_data.next_observations).min(dim=1, keepdim=True).values
@@ -224,7 +236,7 @@ class RFPG(OffPolicyAlgorithm):
         """Next states whose value is their own w: terminal states and targets or failures (w != 0), (batch, 1)."""
         return (replay_data.dones > 0) | (replay_data.state_quantities != 0)
 
-    def _improvement_actions(self, observations: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    def _best_sampled_actions(self, observations: th.Tensor, value_net: ValueNet) -> tuple[th.Tensor, th.Tensor]:
         """
         The best of ``n_action_samples`` uniformly random actions under G(P(s, .)) and its value, shapes
         (batch, action_dim) and (batch, 1). Must be called under ``th.no_grad()``.
@@ -232,7 +244,7 @@ class RFPG(OffPolicyAlgorithm):
         batch_size, n_samples = observations.shape[0], self.n_action_samples
         candidates = th.rand((batch_size, n_samples, get_action_dim(self.action_space)), device=self.device) * 2 - 1
         repeated_obs = observations.repeat_interleave(n_samples, dim=0)
-        values = self.value_net(self.predictor(repeated_obs, candidates.reshape(batch_size * n_samples, -1)))
+        values = value_net(self.predictor(repeated_obs, candidates.reshape(batch_size * n_samples, -1)))
         values = values.min(dim=1).values.reshape(batch_size, n_samples)
         best_values, best_idx = values.max(dim=1, keepdim=True)
         return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values
@@ -264,7 +276,7 @@ class RFPG(OffPolicyAlgorithm):
                 value_targets = self._value_targets(replay_data)  # (batch, 1)
                 special = self._special_mask(replay_data).squeeze(1)  # (batch,)
                 if self.n_action_samples > 0:
-                    improvement_actions, improvement_values = self._improvement_actions(observations)
+                    improvement_actions, improvement_values = self._best_sampled_actions(observations, self.value_net)
 
             # Optimize the value network G, line 9, eq. 6: (target - G(s))^2 for every head
             n_special = int(special.sum())
@@ -281,7 +293,7 @@ class RFPG(OffPolicyAlgorithm):
             self.value_net.optimizer.step()
 
             # Optimize the action network A, line 10, eq. 4: -G(P(s, A(s))); the gradient flows through P and G,
-            # but only A's optimizer steps (P's and G's gradients are cleared before their own updates)
+            # but only A's parameters receive it
             actions = self.actor(observations)
             action_values = self.value_net(self.predictor(observations, actions)).min(dim=1, keepdim=True).values
             actor_loss = -action_values.mean()
@@ -292,7 +304,7 @@ class RFPG(OffPolicyAlgorithm):
                 actor_loss = actor_loss + self.improvement_coef * improvement_loss
             actor_losses.append(actor_loss.item())
             self.actor.optimizer.zero_grad()
-            actor_loss.backward()
+            actor_loss.backward(inputs=list(self.actor.parameters()))
             self.actor.optimizer.step()
 
             # Line 12: soft update of G-target and A-target

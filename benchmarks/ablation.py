@@ -1,0 +1,130 @@
+"""Measure RFPG's readings of the paper and its defaults on the lake, over several seeds.
+
+Each variant changes some of RFPG's keyword arguments. Every run trains on random starts and is evaluated
+from the fixed start (with the 10 % slip) every ``--eval-freq`` steps. Results go to
+``benchmarks/results/ablation/<variant>.json`` and the table ``benchmarks/results/ablation/summary.md``::
+
+    python -m benchmarks.ablation --variants default sampled --seeds 0 1 2 3 4 --steps 20000 --jobs 2
+"""
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RESULTS = Path(__file__).parent / "results" / "ablation"
+
+# Each variant: RFPG keyword arguments on top of the defaults
+VARIANTS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "sampled": {"value_target": "sampled"},
+    "best": {"value_target": "best"},
+    "lr_3e-4": {"learning_rate": 3e-4},
+    "big_value": {"policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [256, 256], "pn": [64, 64]}}},
+    "paper": {"gamma": 0.9, "n_action_samples": 0, "target_policy_noise": 0.0, "policy_kwargs": {"n_values": 1}},
+    "no_improvement": {"n_action_samples": 0},
+    "one_value_head": {"policy_kwargs": {"n_values": 1}},
+    "no_smoothing": {"target_policy_noise": 0.0},
+    "gamma_0.9": {"gamma": 0.9},
+    "gamma_0.97": {"gamma": 0.97},
+    "gamma_0.99": {"gamma": 0.99},
+    "eps_0.3": {"exploration_rate": 0.3},
+    "eps_0.0": {"exploration_rate": 0.0},
+}
+
+
+def evaluate_success(model, env_id: str, n_episodes: int, seed: int) -> float:
+    """Success rate of the deterministic policy from the fixed start."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    successes = 0
+    for episode in range(n_episodes):
+        obs, _ = env.reset(seed=seed + episode)
+        done = False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        successes += bool(info["is_success"])
+    return successes / n_episodes
+
+
+def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_episodes: int) -> dict[str, Any]:
+    import gymnasium as gym
+    import torch as th
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    import sb3_rfpg_envs  # noqa: F401
+    from sb3_rfpg import RFPG
+
+    th.set_num_threads(1)
+    curve: list[tuple[int, float]] = []
+
+    class Evaluate(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps % eval_freq == 0:
+                curve.append((self.num_timesteps, evaluate_success(self.model, env_id, eval_episodes, 10_000)))
+            return True
+
+    model = RFPG("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **VARIANTS[variant])
+    start = time.perf_counter()
+    model.learn(steps, callback=Evaluate())
+    return {"variant": variant, "seed": seed, "curve": curve, "seconds": time.perf_counter() - start}
+
+
+def summarise(results_dir: Path) -> str:
+    lines = [
+        "# RFPG variants on the 4x4 lake",
+        "",
+        "Written by `python -m benchmarks.ablation`. Success from the fixed start, deterministic policy, 10 % slip.",
+        "",
+        "| variant | kwargs | steps | final success per seed (%) | seeds >= 90 % | mean (%) | s per run |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for path in sorted(results_dir.glob("*.json")):
+        runs = json.loads(path.read_text())
+        finals = [run["curve"][-1][1] * 100 for run in runs]
+        steps = runs[0]["curve"][-1][0]
+        kwargs = json.dumps(VARIANTS.get(path.stem, {}))
+        seconds = np.mean([run["seconds"] for run in runs])
+        lines.append(
+            f"| {path.stem} | `{kwargs}` | {steps} | {', '.join(f'{s:.0f}' for s in finals)} | "
+            f"{sum(s >= 90 for s in finals)}/{len(finals)} | {np.mean(finals):.0f} | {seconds:.0f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--variants", nargs="+", default=["default"], choices=sorted(VARIANTS))
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
+    parser.add_argument("--env", default="ContinuousFrozenLake-v0")
+    parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument("--eval-freq", type=int, default=2_500)
+    parser.add_argument("--eval-episodes", type=int, default=50)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--output", type=Path, default=RESULTS)
+    args = parser.parse_args()
+
+    args.output.mkdir(parents=True, exist_ok=True)
+    with ProcessPoolExecutor(args.jobs) as pool:
+        futures = {
+            (variant, seed): pool.submit(run, variant, seed, args.env, args.steps, args.eval_freq, args.eval_episodes)
+            for variant in args.variants
+            for seed in args.seeds
+        }
+        for variant in args.variants:
+            runs = [futures[(variant, seed)].result() for seed in args.seeds]
+            (args.output / f"{variant}.json").write_text(json.dumps(runs))
+            finals = [run["curve"][-1][1] for run in runs]
+            print(variant, [f"{100 * s:.0f}" for s in finals], flush=True)
+    (args.output / "summary.md").write_text(summarise(args.output))
+
+
+if __name__ == "__main__":
+    main()

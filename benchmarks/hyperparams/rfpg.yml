@@ -1,0 +1,22 @@
+# RFPG on the continuous FrozenLake, in the RL Zoo's format: python -m benchmarks.train --algo rfpg -conf benchmarks/hyperparams/rfpg.yml
+# Everything not listed is RFPG's own default (sb3_rfpg.RFPG), so that tuning the defaults needs no change here.
+# batch_size and learning_starts are the protocol every algorithm of the benchmark shares.
+# Training starts from a random frozen cell (Algorithm 1); the suite evaluates from the fixed start with
+# --eval-env-kwargs start:"'fixed'".
+ContinuousFrozenLake-v0:
+  n_timesteps: 20000
+  policy: 'MlpPolicy'
+  batch_size: 256
+  learning_starts: 1000
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  env_kwargs:
+    start: random
+
+ContinuousFrozenLake8x8-v0:
+  n_timesteps: 40000
+  policy: 'MlpPolicy'
+  batch_size: 256
+  learning_starts: 1000
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  env_kwargs:
+    start: random

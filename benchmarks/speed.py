@@ -1,0 +1,138 @@
+"""Time per env step and per gradient step of RFPG against stock DDPG, TD3 and SAC, all in one process.
+
+Every algorithm gets the same networks (``net_arch=[64, 64]``), batch size (256), ``train_freq=1`` and
+``gradient_steps=1``, on the 4x4 lake from random starts, with one torch thread. After a warm-up of random steps that
+fills the replay buffer (``learning_starts``), each round times, for every algorithm in turn:
+
+- an env step: ``learn()`` over ``--env-steps`` steps, each an action, an env step and one gradient step;
+- a gradient step: ``train()`` alone over ``--gradient-steps`` steps (TD3 updates its actor every second one).
+
+The rounds interleave the algorithms, so that a change of the machine's load hits them alike; the table gives the
+median over rounds and the ratios RFPG / other. Writes ``benchmarks/results/speed.md``::
+
+    python -m benchmarks.speed --rounds 3 --env-steps 1000 --gradient-steps 1000
+"""
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3 import DDPG, SAC, TD3
+from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+import sb3_rfpg_envs  # noqa: F401  (registers the environments)
+from sb3_rfpg import RFPG
+
+ALGOS: dict[str, type[OffPolicyAlgorithm]] = {"RFPG": RFPG, "DDPG": DDPG, "TD3": TD3, "SAC": SAC}
+BATCH_SIZE = 256
+
+
+def make_model(name: str, env_id: str, learning_starts: int, seed: int) -> OffPolicyAlgorithm:
+    kwargs = {}
+    if name in ("DDPG", "TD3"):
+        kwargs["action_noise"] = NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))
+    return ALGOS[name](
+        "MlpPolicy",
+        gym.make(env_id, start="random"),
+        learning_starts=learning_starts,
+        batch_size=BATCH_SIZE,
+        train_freq=1,
+        gradient_steps=1,
+        policy_kwargs={"net_arch": [64, 64]},
+        seed=seed,
+        device="cpu",
+        **kwargs,
+    )
+
+
+def time_env_steps(model: OffPolicyAlgorithm, n_steps: int) -> float:
+    """Seconds per env step (with its gradient step) of ``learn()``."""
+    start = time.perf_counter()
+    model.learn(n_steps, reset_num_timesteps=False)
+    return (time.perf_counter() - start) / n_steps
+
+
+def time_gradient_steps(model: OffPolicyAlgorithm, n_steps: int) -> float:
+    """Seconds per gradient step of ``train()`` on the filled replay buffer."""
+    start = time.perf_counter()
+    model.train(gradient_steps=n_steps, batch_size=BATCH_SIZE)
+    return (time.perf_counter() - start) / n_steps
+
+
+def measure(
+    env_id: str, rounds: int, env_steps: int, gradient_steps: int, warmup: int, seed: int = 0
+) -> dict[str, dict[str, list[float]]]:
+    """Per algorithm, the seconds per env step and per gradient step of every round."""
+    models = {name: make_model(name, env_id, warmup, seed) for name in ALGOS}
+    for model in models.values():
+        # Random actions, no gradient step: fills the buffer and sets up the logger that train() writes to
+        model.learn(warmup)
+    timings: dict[str, dict[str, list[float]]] = {name: {"env": [], "gradient": []} for name in ALGOS}
+    for round_ in range(rounds):
+        for name, model in models.items():
+            timings[name]["env"].append(time_env_steps(model, env_steps))
+            timings[name]["gradient"].append(time_gradient_steps(model, gradient_steps))
+            print(
+                f"round {round_ + 1}/{rounds} {name}: {1000 * timings[name]['env'][-1]:.2f} ms per env step, "
+                f"{1000 * timings[name]['gradient'][-1]:.2f} ms per gradient step",
+                flush=True,
+            )
+    return timings
+
+
+def speed_table(timings: dict[str, dict[str, list[float]]], reference: str = "RFPG") -> list[str]:
+    median = {name: {kind: float(np.median(values)) for kind, values in kinds.items()} for name, kinds in timings.items()}
+    lines = [
+        f"| algo | ms per env step | ms per gradient step | env step {reference} / algo | gradient step {reference} / algo |",
+        "|---|---|---|---|---|",
+    ]
+    for name, kinds in median.items():
+        lines.append(
+            f"| {name} | {1000 * kinds['env']:.2f} | {1000 * kinds['gradient']:.2f} | "
+            f"{median[reference]['env'] / kinds['env']:.2f} | {median[reference]['gradient'] / kinds['gradient']:.2f} |"
+        )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="ContinuousFrozenLake-v0")
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--env-steps", type=int, default=1000, help="timed env steps per algorithm and round")
+    parser.add_argument("--gradient-steps", type=int, default=1000, help="timed gradient steps per algorithm and round")
+    parser.add_argument("--warmup", type=int, default=1000, help="random steps that fill the buffer (learning_starts)")
+    parser.add_argument("--output", type=Path, default=Path(__file__).parent / "results" / "speed.md")
+    args = parser.parse_args(argv)
+
+    th.set_num_threads(1)
+    load_before = os.getloadavg()[0]
+    timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup)
+    load_after = os.getloadavg()[0]
+    lines = [
+        "# Speed: RFPG against stock DDPG, TD3 and SAC",
+        "",
+        f"Written by `python -m benchmarks.speed --rounds {args.rounds} --env-steps {args.env_steps} "
+        f"--gradient-steps {args.gradient_steps}`, all in one process, one torch thread, {args.env} from random starts, "
+        f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, `train_freq=1`, `gradient_steps=1`, after {args.warmup} "
+        f"random warm-up steps. Median over {args.rounds} interleaved rounds; {os.cpu_count()} CPU cores "
+        f"({platform.machine()}), load average {load_before:.1f} before and {load_after:.1f} after; torch {th.__version__}.",
+        "",
+        "An env step is one step of `learn()`: an action, the env step and one gradient step. A gradient step is one "
+        "step of `train()` alone (TD3 updates its actor every second one, as its `policy_delay=2` says). "
+        "The ratios are RFPG's time over the other algorithm's: 2.0 means RFPG takes twice as long.",
+        "",
+        *speed_table(timings),
+    ]
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,594 @@
+"""Run a benchmark suite, algorithms x env ids x seeds, through the zoo entry point ``benchmarks.train``, and report it.
+
+Each run is a subprocess ``python -m benchmarks.train ...`` (one torch thread), ``--jobs`` of them at a time. Every
+run trains from random starts (the configs in ``benchmarks/hyperparams/``) and is evaluated by the zoo's
+``EvalCallback`` from the fixed start with the sparse reward r = w. A finished run leaves ``result.json`` in its
+folder: a rerun skips it, and redoes a run that was killed or whose settings changed. The runner writes, under
+``benchmarks/results/<suite>/``: ``summary.md``, ``learning_curves.png``, ``value_map.png`` (when RFPG is in the suite),
+``evaluations/*.csv`` (one per run) and ``runs/`` (the zoo's log folders)::
+
+    python -m benchmarks.suite --suite quick --jobs 2
+    python -m benchmarks.suite --suite paper --jobs 2        # about an hour on 2 cores
+    python -m benchmarks.suite --suite quick --n-timesteps 2000 --output /tmp/quick   # a shorter try
+    python -m benchmarks.suite --suite quick --report-only   # rewrite the report from the finished runs
+"""
+
+import argparse
+import hashlib
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import time
+import warnings
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from benchmarks.zoo import HYPERPARAMS
+
+ROOT = Path(__file__).parent.parent
+RESULTS = Path(__file__).parent / "results"
+LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
+SUCCESS_THRESHOLD = 0.9
+BOOTSTRAP_REPS = 2000
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """An entry of the benchmark: a zoo algorithm with one config file."""
+
+    label: str
+    algo: str
+    conf: str
+
+
+ALGORITHMS = {
+    "rfpg": Algorithm("RFPG", "rfpg", "rfpg.yml"),
+    "ddpg": Algorithm("DDPG (r = w)", "ddpg", "ddpg.yml"),
+    "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
+    "td3": Algorithm("TD3 (r = w)", "td3", "td3.yml"),
+    "sac": Algorithm("SAC (r = w)", "sac", "sac.yml"),
+}
+
+
+@dataclass(frozen=True)
+class Suite:
+    """
+    :param algorithms: keys of ``ALGORITHMS``
+    :param env_ids: the lakes
+    :param seeds: one run per seed
+    :param n_timesteps: training steps per env id
+    :param n_evaluations: evaluations per run, every ``n_timesteps // n_evaluations`` steps
+    :param eval_episodes: episodes per evaluation
+    :param hyperparams: ``-params`` overrides on top of the configs (zoo syntax: Python expressions)
+    """
+
+    algorithms: tuple[str, ...]
+    env_ids: tuple[str, ...]
+    seeds: tuple[int, ...]
+    n_timesteps: dict[str, int]
+    n_evaluations: int
+    eval_episodes: int
+    hyperparams: dict[str, str] = field(default_factory=dict)
+
+
+SUITES = {
+    # A few minutes on 2 cores: RFPG takes about 7 ms per step, DDPG about 3 ms
+    "quick": Suite(("rfpg", "ddpg"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
+    "paper": Suite(
+        ("rfpg", "ddpg", "ddpg_shaped", "td3", "sac"),
+        (LAKE4, LAKE8),
+        (0, 1, 2, 3, 4),
+        {LAKE4: 20_000, LAKE8: 40_000},
+        n_evaluations=20,
+        eval_episodes=50,
+    ),
+    # For the tests: every code path in seconds, with learning switched on early
+    "smoke": Suite(
+        ("rfpg", "ddpg"),
+        (LAKE4,),
+        (0,),
+        {LAKE4: 400},
+        n_evaluations=2,
+        eval_episodes=2,
+        hyperparams={"learning_starts": "100"},
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Run:
+    key: str
+    env_id: str
+    seed: int
+    n_timesteps: int
+    eval_freq: int
+    eval_episodes: int
+    hyperparams: dict[str, str]
+    config_hash: str
+
+    @property
+    def algorithm(self) -> Algorithm:
+        return ALGORITHMS[self.key]
+
+    @property
+    def name(self) -> str:
+        return f"{self.key} {self.env_id} seed {self.seed}"
+
+    def folder(self, output: Path) -> Path:
+        return output / "runs" / self.key / self.env_id / f"seed_{self.seed}"
+
+    def command(self, output: Path) -> list[str]:
+        command = [
+            sys.executable,
+            "-m",
+            "benchmarks.train",
+            "--algo",
+            self.algorithm.algo,
+            "--env",
+            self.env_id,
+            "-conf",
+            str(HYPERPARAMS / self.algorithm.conf),
+            "--seed",
+            str(self.seed),
+            "-n",
+            str(self.n_timesteps),
+            "--eval-freq",
+            str(self.eval_freq),
+            "--eval-episodes",
+            str(self.eval_episodes),
+            # Evaluate from the fixed start with the sparse reward (the env's defaults), whatever the training env
+            "--eval-env-kwargs",
+            "start:'fixed'",
+            "--num-threads",
+            "1",
+            "--device",
+            "cpu",
+            "-f",
+            str(self.folder(output)),
+        ]
+        if self.hyperparams:
+            command += ["-params", *(f"{key}:{value}" for key, value in self.hyperparams.items())]
+        return command
+
+
+def config_hash(conf: str, env_id: str) -> str:
+    """A digest of the config entry a run uses, so that editing it makes the run go again."""
+    entry = yaml.safe_load((HYPERPARAMS / conf).read_text())[env_id]
+    return hashlib.sha256(json.dumps(entry, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def plan(suite: Suite, n_timesteps: int | None = None, seeds: tuple[int, ...] | None = None) -> list[Run]:
+    runs = []
+    for key in suite.algorithms:
+        for env_id in suite.env_ids:
+            steps = n_timesteps or suite.n_timesteps[env_id]
+            for seed in seeds or suite.seeds:
+                runs.append(
+                    Run(
+                        key,
+                        env_id,
+                        seed,
+                        steps,
+                        max(steps // suite.n_evaluations, 1),
+                        suite.eval_episodes,
+                        dict(suite.hyperparams),
+                        config_hash(ALGORITHMS[key].conf, env_id),
+                    )
+                )
+    return runs
+
+
+def zoo_folder(run: Run, output: Path) -> Path | None:
+    """The zoo's log folder of a run, ``<run folder>/<algo>/<env id>_<n>``, the latest one."""
+    folders = sorted(
+        (run.folder(output) / run.algorithm.algo).glob(f"{run.env_id}_*"), key=lambda path: int(path.name.split("_")[-1])
+    )
+    return folders[-1] if folders else None
+
+
+def is_done(run: Run, output: Path) -> bool:
+    marker = run.folder(output) / "result.json"
+    return marker.is_file() and json.loads(marker.read_text()).get("run") == asdict(run)
+
+
+def monitor_steps(run: Run, output: Path) -> tuple[int, float, float]:
+    """Env steps of the finished training episodes and the Monitor's clock: (steps, first t, last t) in seconds."""
+    folder = zoo_folder(run, output)
+    path = None if folder is None else folder / "0.monitor.csv"
+    if path is None or not path.is_file():
+        return 0, 0.0, 0.0
+    rows = [line.split(",") for line in path.read_text().splitlines()[2:] if line.count(",") >= 2]
+    try:
+        lengths = [int(row[1]) for row in rows]
+        times = [float(row[2]) for row in rows]
+    except ValueError:  # a line being written
+        return 0, 0.0, 0.0
+    if not rows:
+        return 0, 0.0, 0.0
+    return sum(lengths), times[0], times[-1]
+
+
+def training_seconds_per_1000(run: Run, output: Path) -> float:
+    """Wall time per 1000 training steps, between the first and the last finished episode (evaluations included)."""
+    folder = zoo_folder(run, output)
+    if folder is None:
+        return float("nan")
+    rows = [line.split(",") for line in (folder / "0.monitor.csv").read_text().splitlines()[2:]]
+    lengths = np.cumsum([int(row[1]) for row in rows])
+    times = np.array([float(row[2]) for row in rows])
+    if len(rows) < 2 or lengths[-1] == lengths[0]:
+        return float("nan")
+    return 1000 * (times[-1] - times[0]) / (lengths[-1] - lengths[0])
+
+
+def _duration(seconds: float) -> str:
+    seconds = round(seconds)
+    return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
+
+
+def execute(runs: list[Run], output: Path, jobs: int, progress_interval: float = 15.0) -> list[Run]:
+    """
+    Run the unfinished runs, ``jobs`` at a time, and print progress. Returns the runs that failed.
+    """
+    todo = [run for run in runs if not is_done(run, output)]
+    print(f"{len(runs) - len(todo)}/{len(runs)} runs already done, {len(todo)} to run, {jobs} at a time", flush=True)
+    total_steps = sum(run.n_timesteps for run in todo)
+    finished_steps = 0
+    pending = list(todo)
+    running: dict[subprocess.Popen, tuple[Run, float, Any]] = {}
+    failed: list[Run] = []
+    start = last_report = time.monotonic()
+    environ = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    try:
+        while pending or running:
+            while pending and len(running) < jobs:
+                run = pending.pop(0)
+                folder = run.folder(output)
+                # A folder without a marker is a killed or outdated run: start it afresh
+                shutil.rmtree(folder, ignore_errors=True)
+                folder.mkdir(parents=True)
+                log = (folder / "train.log").open("w")
+                process = subprocess.Popen(run.command(output), cwd=ROOT, env=environ, stdout=log, stderr=subprocess.STDOUT)
+                running[process] = (run, time.monotonic(), log)
+                print(f"started  {run.name} ({run.n_timesteps} steps), log: {folder / 'train.log'}", flush=True)
+            time.sleep(0.5)
+            for process in [process for process in running if process.poll() is not None]:
+                run, started, log = running.pop(process)
+                log.close()
+                wall = time.monotonic() - started
+                finished_steps += run.n_timesteps
+                folder = zoo_folder(run, output)
+                if process.returncode == 0 and folder is not None and (folder / "evaluations.npz").is_file():
+                    result = {"run": asdict(run), "wall_s": wall, "command": run.command(output)}
+                    (run.folder(output) / "result.json").write_text(json.dumps(result, indent=2))
+                    print(f"finished {run.name} in {_duration(wall)}", flush=True)
+                else:
+                    failed.append(run)
+                    tail = (run.folder(output) / "train.log").read_text().splitlines()[-15:]
+                    print(f"FAILED   {run.name} (exit code {process.returncode}):", *tail, sep="\n    ", flush=True)
+            now = time.monotonic()
+            if running and now - last_report >= progress_interval:
+                last_report = now
+                partial = [(run, monitor_steps(run, output)[0]) for run, _, _ in running.values()]
+                done_steps = finished_steps + sum(steps for _, steps in partial)
+                elapsed = now - start
+                eta = elapsed * (total_steps - done_steps) / done_steps if done_steps > 0 else float("nan")
+                states = ", ".join(f"{run.name} {steps}/{run.n_timesteps}" for run, steps in partial)
+                print(
+                    f"[{_duration(elapsed)}] {len(todo) - len(pending) - len(running)}/{len(todo)} runs finished | {states} | "
+                    f"{100 * done_steps / total_steps:.0f} % of the steps, about {_duration(eta) if eta == eta else '?'} left",
+                    flush=True,
+                )
+    except BaseException:
+        # Ctrl-C or a bug of the runner: stop the runs it started, which the next call redoes
+        for process in running:
+            process.terminate()
+        for process in running:
+            process.wait()
+        print("Stopped: the unfinished runs will be redone next time", flush=True)
+        raise
+    return failed
+
+
+def load_evaluations(run: Run, output: Path) -> dict[str, np.ndarray]:
+    """Per evaluation: timesteps, success rate, mean and std return (the eval env's sparse reward r = w), mean length."""
+    folder = zoo_folder(run, output)
+    assert folder is not None
+    with np.load(folder / "evaluations.npz") as data:
+        results, lengths = data["results"], data["ep_lengths"]
+        successes = data["successes"].mean(axis=1) if "successes" in data else np.full(len(results), np.nan)
+        return {
+            "timesteps": data["timesteps"],
+            "success_rate": successes,
+            "mean_return": results.mean(axis=1),
+            "std_return": results.std(axis=1),
+            "mean_ep_length": lengths.mean(axis=1),
+        }
+
+
+def write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lines = [",".join(columns)]
+    lines += [",".join(f"{value:g}" for value in row) for row in zip(*columns.values(), strict=True)]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _curves(evaluations: list[dict[str, np.ndarray]], key: str) -> tuple[np.ndarray, np.ndarray]:
+    """Timesteps and values of ``key``, (n_seeds, n_evaluations), cut to the shortest run."""
+    length = min(len(evaluation["timesteps"]) for evaluation in evaluations)
+    return evaluations[0]["timesteps"][:length], np.stack([evaluation[key][:length] for evaluation in evaluations])
+
+
+def iqm_with_ci(scores: np.ndarray) -> tuple[float, float, float]:
+    """IQM of ``scores`` (n_runs, n_tasks) and its 95 % stratified bootstrap CI (rliable)."""
+    from rliable import library, metrics
+
+    with warnings.catch_warnings():
+        # arch 7 warns that rliable seeds it with a RandomState
+        warnings.simplefilter("ignore", FutureWarning)
+        point, interval = library.get_interval_estimates(
+            {"scores": scores},
+            lambda x: np.array([metrics.aggregate_iqm(x)]),
+            reps=BOOTSTRAP_REPS,
+            random_state=np.random.RandomState(0),
+        )
+    return float(point["scores"][0]), float(interval["scores"][0, 0]), float(interval["scores"][1, 0])
+
+
+def steps_to_success(timesteps: np.ndarray, success: np.ndarray) -> float:
+    """The first evaluation's timestep at which the success rate reached the threshold, NaN if none."""
+    reached = np.flatnonzero(success >= SUCCESS_THRESHOLD)
+    return float(timesteps[reached[0]]) if len(reached) else float("nan")
+
+
+def summary_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path) -> list[str]:
+    rows = []
+    for (key, env_id), runs in results.items():
+        evaluations = [evaluation for _, evaluation in runs]
+        timesteps, success = _curves(evaluations, "success_rate")
+        _, returns = _curves(evaluations, "mean_return")
+        final_success, final_return = 100 * success[:, -1], returns[:, -1]
+        iqm, low, high = iqm_with_ci(final_success[:, None])
+        to_success = np.array([steps_to_success(timesteps, curve) for curve in success])
+        n_reached = int(np.isfinite(to_success).sum())
+        reached = (
+            f"{np.nanmean(to_success):.0f} ({n_reached}/{len(runs)} seeds)" if n_reached else f"not reached (0/{len(runs)})"
+        )
+        seconds = np.nanmean([training_seconds_per_1000(run, output) for run, _ in runs])
+        rows.append(
+            f"| {ALGORITHMS[key].label} | {env_id} | {runs[0][0].n_timesteps} | {len(runs)} | "
+            f"{final_success.mean():.0f} ± {final_success.std():.0f} | {iqm:.0f} [{low:.0f}, {high:.0f}] | "
+            f"{final_return.mean():.2f} ± {final_return.std():.2f} | {reached} | {seconds:.2f} |"
+        )
+    return rows
+
+
+def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]) -> list[str]:
+    """IQM of the final success over every env and seed, per algorithm (envs with the same seeds only)."""
+    rows = []
+    for key in dict.fromkeys(key for key, _ in results):
+        per_env = [results.get((key, env_id)) for env_id in env_ids]
+        if any(runs is None for runs in per_env) or len({len(runs) for runs in per_env if runs}) != 1:
+            continue
+        scores = np.array(
+            [[100 * evaluation["success_rate"][-1] for _, evaluation in runs] for runs in per_env if runs]
+        ).T  # (n_seeds, n_envs)
+        iqm, low, high = iqm_with_ci(scores)
+        rows.append(f"| {ALGORITHMS[key].label} | {scores.shape[1]} | {scores.shape[0]} | {iqm:.0f} [{low:.0f}, {high:.0f}] |")
+    return rows
+
+
+def plot_learning_curves(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], path: Path) -> None:
+    """Success rate and average return against env steps: the mean over seeds and its 95 % t-interval."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from scipy import stats
+
+    env_ids = list(dict.fromkeys(env_id for _, env_id in results))
+    figure, axes = plt.subplots(2, len(env_ids), figsize=(5.5 * len(env_ids), 7), squeeze=False, sharex="col")
+    for (key, env_id), runs in results.items():
+        column = env_ids.index(env_id)
+        for row, (metric, scale) in enumerate((("success_rate", 100.0), ("mean_return", 1.0))):
+            timesteps, values = _curves([evaluation for _, evaluation in runs], metric)
+            values = scale * values
+            mean = values.mean(axis=0)
+            (line,) = axes[row, column].plot(timesteps, mean, label=ALGORITHMS[key].label)
+            if len(values) > 1:
+                half_width = stats.t.ppf(0.975, len(values) - 1) * values.std(axis=0, ddof=1) / np.sqrt(len(values))
+                axes[row, column].fill_between(
+                    timesteps, mean - half_width, mean + half_width, alpha=0.2, color=line.get_color()
+                )
+    for column, env_id in enumerate(env_ids):
+        axes[0, column].set_title(env_id)
+        axes[0, column].set_ylabel("success rate from the fixed start (%)")
+        axes[0, column].set_ylim(-2, 102)
+        axes[1, column].set_ylabel("average return (r = w)")
+        axes[1, column].set_ylim(-1.05, 1.05)
+        axes[1, column].set_xlabel("env steps")
+        for row in range(2):
+            axes[row, column].grid(alpha=0.3)
+    axes[0, 0].legend(loc="best")
+    figure.suptitle("Mean over seeds, 95 % band")
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def _draw_lake(axis, env) -> None:
+    """Holes, start and goal of the map on top of a panel whose data coordinates are cells (x right, y down)."""
+    from matplotlib.patches import Rectangle
+
+    for (row, col), letter in np.ndenumerate(env.desc):
+        if letter == b"H":
+            axis.add_patch(Rectangle((col, row), 1, 1, facecolor="none", edgecolor="black", hatch="//", linewidth=1.2))
+        elif letter == b"G":
+            axis.add_patch(Rectangle((col, row), 1, 1, facecolor="none", edgecolor="limegreen", linewidth=2.5))
+        if letter in (b"S", b"G"):
+            axis.text(col + 0.5, row + 0.5, letter.decode(), ha="center", va="center", fontsize=14, weight="bold")
+    axis.set_xticks(range(env.n + 1))
+    axis.set_yticks(range(env.n + 1))
+    axis.set_xlabel("x (cells)")
+    axis.set_ylabel("y (cells)")
+
+
+def value_and_prediction_error(model, env, resolution: int = 20, n_directions: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """
+    G(s) = min over the heads and the prediction error, on a grid of ``resolution`` points per cell.
+
+    The error of a position is the mean over ``n_directions`` full-speed actions of
+    ``|P(s, a) - s'|`` (in cells), with s' the next position without slip.
+
+    :return: two arrays of shape (n * resolution, n * resolution), indexed [y, x]
+    """
+    import torch as th
+
+    centres = (np.arange(env.n * resolution) + 0.5) / resolution
+    xs, ys = np.meshgrid(centres, centres)
+    positions = np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float32)  # (n_points, 2)
+    angles = 2 * np.pi * np.arange(n_directions) / n_directions
+    actions = np.stack([np.cos(angles), np.sin(angles)], axis=1).astype(np.float32)  # (n_directions, 2)
+    repeated = np.repeat(positions, n_directions, axis=0)  # (n_points * n_directions, 2)
+    tiled = np.tile(actions, (len(positions), 1))
+    true_next = np.clip(repeated + tiled * env.speed, 0.0, float(env.n))
+    with th.no_grad():
+        values = model.value_net(th.as_tensor(positions)).min(dim=1).values.numpy()
+        predicted = model.predictor(th.as_tensor(repeated), th.as_tensor(model.policy.scale_action(tiled))).numpy()
+    errors = np.linalg.norm(predicted - true_next, axis=1).reshape(len(positions), n_directions).mean(axis=1)
+    shape = (len(centres), len(centres))
+    return values.reshape(shape), errors.reshape(shape)
+
+
+def plot_value_maps(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path, path: Path) -> bool:
+    """RFPG's G over each lake and its prediction network's error, for the first seed. False when RFPG is absent."""
+    import gymnasium as gym
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sb3_rfpg import RFPG
+
+    maps = [(env_id, runs[0][0]) for (key, env_id), runs in results.items() if key == "rfpg"]
+    if not maps:
+        return False
+    figure, axes = plt.subplots(len(maps), 2, figsize=(11, 5 * len(maps)), squeeze=False)
+    for row, (env_id, run) in enumerate(maps):
+        folder = zoo_folder(run, output)
+        assert folder is not None
+        model = RFPG.load(folder / f"{env_id}.zip", device="cpu")
+        env_kwargs = yaml.safe_load((HYPERPARAMS / run.algorithm.conf).read_text())[env_id].get("env_kwargs", {})
+        env = gym.make(env_id, **env_kwargs).unwrapped
+        values, errors = value_and_prediction_error(model, env)
+        extent = (0, env.n, env.n, 0)
+        image = axes[row, 0].imshow(values, extent=extent, cmap="RdBu", vmin=-1, vmax=1, interpolation="nearest")
+        figure.colorbar(image, ax=axes[row, 0], label="G(s), min over heads")
+        axes[row, 0].set_title(f"{env_id}\nRFPG value G(s) (seed {run.seed}, {run.n_timesteps} steps)")
+        image = axes[row, 1].imshow(errors, extent=extent, cmap="magma", vmin=0, interpolation="nearest")
+        figure.colorbar(image, ax=axes[row, 1], label="|P(s, a) - s'| (cells)")
+        axes[row, 1].set_title(f"{env_id}\nprediction error, mean over 8 full-speed actions")
+        for axis in axes[row]:
+            _draw_lake(axis, env)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return True
+
+
+def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: int, command: str | None = None) -> str:
+    """Write the CSVs, the figures and ``summary.md`` from the finished runs; returns the summary."""
+    import gymnasium
+    import rl_zoo3
+    import stable_baselines3
+    import torch as th
+
+    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]] = {}
+    for run in runs:
+        if not is_done(run, output):
+            continue
+        evaluation = load_evaluations(run, output)
+        write_csv(output / "evaluations" / f"{run.key}_{run.env_id}_seed{run.seed}.csv", evaluation)
+        results.setdefault((run.key, run.env_id), []).append((run, evaluation))
+
+    example = runs[0]
+    lines = [
+        f"# Benchmark suite `{suite_name}`",
+        "",
+        f"Written by `{command or f'python -m benchmarks.suite --suite {suite_name}'}` "
+        f"({sum(len(finished) for finished in results.values())}/{len(runs)} runs finished, {jobs} at a time, "
+        f"one torch thread each, {os.cpu_count()} CPU cores, {platform.machine()}; "
+        f"Stable-Baselines3 {stable_baselines3.__version__}, RL Zoo {rl_zoo3.__version__}, Gymnasium {gymnasium.__version__}, "
+        f"torch {th.__version__}).",
+        "",
+        "Every algorithm trains from random starts (`env_kwargs: {start: random}`, configs in `benchmarks/hyperparams/`) "
+        f"and is evaluated every n_timesteps / {suite.n_evaluations} steps by the zoo's `EvalCallback`: "
+        f"{example.eval_episodes} episodes of the deterministic policy from the fixed start, 10 % slip, sparse reward r = w "
+        "(also for the shaped DDPG).",
+        "",
+        "- **success**: the last evaluation's success rate, mean ± std over seeds; **IQM**: its interquartile mean over "
+        f"seeds with a 95 % stratified bootstrap CI (rliable, {BOOTSTRAP_REPS} resamples).",
+        "- **return**: the last evaluation's mean episode return with r = w (+1 goal, -1 hole, 0 time limit), mean ± std.",
+        f"- **steps to {100 * SUCCESS_THRESHOLD:.0f} %**: the first evaluation with a success rate of at least "
+        f"{100 * SUCCESS_THRESHOLD:.0f} %, mean over the seeds that reached it.",
+        "- **s / 1000 steps**: training wall time per 1000 env steps from the Monitor log, evaluations included.",
+        "",
+        f"| algo | env_id | n_timesteps | seeds | success (%) | IQM success (%) [95 % CI] | return (r = w) "
+        f"| steps to {100 * SUCCESS_THRESHOLD:.0f} % | s / 1000 steps |",
+        "|---|---|---|---|---|---|---|---|---|",
+        *summary_rows(results, output),
+    ]
+    env_ids = list(dict.fromkeys(env_id for _, env_id in results))
+    if len(env_ids) > 1:
+        lines += [
+            "",
+            "## IQM of the final success over all lakes and seeds",
+            "",
+            "| algo | envs | seeds | IQM success (%) [95 % CI] |",
+            "|---|---|---|---|",
+            *aggregate_rows(results, env_ids),
+        ]
+    if results:
+        plot_learning_curves(results, output / "learning_curves.png")
+        figures = ["![learning curves](learning_curves.png)"]
+        if plot_value_maps(results, output, output / "value_map.png"):
+            figures.append("![RFPG value and prediction error](value_map.png)")
+        lines += ["", *figures]
+    lines += ["", "Raw evaluations per run: `evaluations/<algo>_<env_id>_seed<seed>.csv`; the zoo's logs: `runs/`."]
+    summary = "\n".join(lines) + "\n"
+    (output / "summary.md").write_text(summary)
+    return summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--suite", choices=sorted(SUITES), default="quick")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count(), help="runs in parallel (default: the number of CPUs)")
+    parser.add_argument("--output", type=Path, default=None, help="results folder (default: benchmarks/results/<suite>)")
+    parser.add_argument("--n-timesteps", type=int, default=None, help="override the training steps of every run")
+    parser.add_argument("--seeds", type=int, nargs="+", default=None, help="override the suite's seeds")
+    parser.add_argument("--progress-interval", type=float, default=15.0, help="seconds between progress lines")
+    parser.add_argument("--report-only", action="store_true", help="only rewrite the report from the finished runs")
+    args = parser.parse_args(argv)
+
+    suite = SUITES[args.suite]
+    output = (args.output or RESULTS / args.suite).resolve()
+    output.mkdir(parents=True, exist_ok=True)
+    runs = plan(suite, args.n_timesteps, tuple(args.seeds) if args.seeds else None)
+    failed = [] if args.report_only else execute(runs, output, max(args.jobs or 1, 1), args.progress_interval)
+    command = " ".join(["python -m benchmarks.suite", *(sys.argv[1:] if argv is None else argv)])
+    print(report(args.suite, suite, runs, output, max(args.jobs or 1, 1), command))
+    print(f"Written to {output}")
+    if failed:
+        sys.exit(f"{len(failed)} runs failed: {', '.join(run.name for run in failed)}; rerun to retry them")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,42 @@
+"""Train any zoo algorithm, RFPG included, on the lakes: ``rl_zoo3.train`` with RFPG registered.
+
+Every zoo flag works. The configs are in ``benchmarks/hyperparams/`` (one file per algorithm, keyed by env id)::
+
+    python -m benchmarks.train --algo rfpg --env ContinuousFrozenLake-v0 -conf benchmarks/hyperparams/rfpg.yml \\
+        --seed 0 -n 2000 --eval-freq 500 --eval-env-kwargs start:"'fixed'" --num-threads 1 -f logs
+
+The configs train from random starts (``env_kwargs: {start: random}``). The zoo builds its evaluation env with
+``--eval-env-kwargs`` when given, else with ``--env-kwargs`` when given, else with the env's own defaults
+(the yml's ``env_kwargs`` are not used): pass ``--eval-env-kwargs start:"'fixed'"`` to be explicit, as
+``benchmarks.suite`` does. Values of ``--env-kwargs``, ``--eval-env-kwargs`` and ``-params`` are Python
+expressions: strings need inner quotes. Hyperparameter search (``-optimize``) samples RFPG's gamma,
+learning_rate, batch_size, tau, exploration_rate and net_arch (``benchmarks.zoo.sample_rfpg_params``);
+workers share a study through ``--storage path.log`` (an Optuna journal file) and ``--study-name``.
+"""
+
+import sys
+from collections.abc import Sequence
+
+from rl_zoo3.train import train
+
+from benchmarks.zoo import register_rfpg
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """
+    :param argv: the command line arguments, without the program name; ``None`` reads ``sys.argv``
+    """
+    register_rfpg()
+    if argv is None:
+        train()
+        return
+    saved_argv = sys.argv
+    sys.argv = [saved_argv[0], *argv]
+    try:
+        train()
+    finally:
+        sys.argv = saved_argv
+
+
+if __name__ == "__main__":
+    main()

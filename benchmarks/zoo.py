@@ -1,0 +1,60 @@
+"""Plug RFPG into the RL Zoo (rl_zoo3) as a library: its algorithm table and its Optuna sampler.
+
+``benchmarks.train`` and ``benchmarks.enjoy`` call :func:`register_rfpg` before handing over to the zoo, so that
+every zoo flag works with ``--algo rfpg``. Importing this module also registers the lake environments.
+"""
+
+from pathlib import Path
+from typing import Any
+
+import optuna
+from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER, convert_offpolicy_params
+from rl_zoo3.utils import ALGOS
+
+import sb3_rfpg_envs  # noqa: F401  (registers the environments)
+from sb3_rfpg import RFPG
+
+HYPERPARAMS = Path(__file__).parent / "hyperparams"
+
+
+def sample_rfpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
+    """
+    Sampler for RFPG hyperparams, in the style of ``rl_zoo3.hyperparams_opt.sample_td3_params``.
+
+    :param trial: the Optuna trial
+    :param n_actions: action dimension (unused: RFPG's exploration is epsilon-greedy, not action noise)
+    :param n_envs: number of environments (unused)
+    :param additional_args: the zoo's extra arguments (unused: RFPG does not support HER)
+    :return: RFPG keyword arguments
+    """
+    # The value of a state decays as gamma ** (steps to the goal): 0.9 to 0.99 spans 20 to 100 steps
+    one_minus_gamma = trial.suggest_float("one_minus_gamma", 0.01, 0.1, log=True)
+    # From 2**6=64 to 2**9=512
+    batch_size_pow = trial.suggest_int("batch_size_pow", 6, 9)
+    learning_rate = trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True)
+    # Polyak coeff of A-target and G-target
+    tau = trial.suggest_float("tau", 0.001, 0.05, log=True)
+    exploration_rate = trial.suggest_float("exploration_rate", 0.0, 0.5)
+    net_arch = trial.suggest_categorical("net_arch", ["small", "medium"])
+
+    trial.set_user_attr("gamma", 1 - one_minus_gamma)
+    trial.set_user_attr("batch_size", 2**batch_size_pow)
+
+    return convert_offpolicy_params(
+        {
+            "one_minus_gamma": one_minus_gamma,
+            "batch_size_pow": batch_size_pow,
+            "learning_rate": learning_rate,
+            "tau": tau,
+            "exploration_rate": exploration_rate,
+            "net_arch": net_arch,
+        }
+    )
+
+
+def register_rfpg() -> None:
+    """Add RFPG to the zoo's ``ALGOS``, ``HYPERPARAMS_SAMPLER`` and ``HYPERPARAMS_CONVERTER`` (idempotent)."""
+    ALGOS["rfpg"] = RFPG
+    HYPERPARAMS_SAMPLER["rfpg"] = sample_rfpg_params
+    # Converts a stored trial's parameters back to keyword arguments (``--trial-id``)
+    HYPERPARAMS_CONVERTER["rfpg"] = convert_offpolicy_params

@@ -1,0 +1,189 @@
+import json
+import os
+import subprocess
+import sys
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import gymnasium as gym
+import matplotlib
+import numpy as np
+import optuna
+import pytest
+import yaml
+
+from benchmarks import speed, suite
+from benchmarks.enjoy import main as enjoy_main
+from benchmarks.train import main as train_main
+from benchmarks.zoo import HYPERPARAMS, register_rfpg, sample_rfpg_params
+from sb3_rfpg import RFPG
+
+matplotlib.use("Agg")
+
+ROOT = Path(__file__).parent.parent
+LAKE = "ContinuousFrozenLake-v0"
+ENV_IDS = [LAKE, "ContinuousFrozenLake8x8-v0"]
+CONFIGS = ["rfpg", "ddpg", "ddpg_shaped", "td3", "sac"]
+ENVIRON = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+
+
+def train_args(algo: str, log_folder: Path, n_timesteps: int = 300, seed: int = 0) -> list[str]:
+    """Zoo arguments of a tiny run, with learning switched on after 100 steps."""
+    return [
+        *("--algo", algo, "--env", LAKE, "-conf", str(HYPERPARAMS / f"{algo}.yml"), "--seed", str(seed)),
+        *("-n", str(n_timesteps), "--eval-freq", "150", "--eval-episodes", "2", "--eval-env-kwargs", "start:'fixed'"),
+        *("--num-threads", "1", "--device", "cpu", "--verbose", "0", "-f", str(log_folder), "-params", "learning_starts:100"),
+    ]
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_hyperparams_files(config):
+    hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
+    assert sorted(hyperparams) == sorted(ENV_IDS)
+    for entry in hyperparams.values():
+        assert entry["policy"] == "MlpPolicy"
+        assert eval(entry["policy_kwargs"]) == {"net_arch": [64, 64]}
+        assert entry["batch_size"] == 256
+        assert entry["learning_starts"] == 1000
+        assert entry["env_kwargs"]["start"] == "random"
+        assert entry["env_kwargs"].get("reward", "sparse") == ("shaped" if config == "ddpg_shaped" else "sparse")
+        if config.startswith(("ddpg", "td3")):
+            assert (entry["noise_type"], entry["noise_std"]) == ("normal", 0.1)
+        if config == "rfpg":
+            # Everything else is RFPG's own default, which is being tuned
+            assert set(entry) <= {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs"}
+    assert hyperparams[ENV_IDS[0]]["n_timesteps"] == 20_000
+    assert hyperparams[ENV_IDS[1]]["n_timesteps"] == 40_000
+
+
+def test_rfpg_sampler():
+    register_rfpg()
+    trial = optuna.trial.FixedTrial(
+        {
+            "one_minus_gamma": 0.05,
+            "batch_size_pow": 6,
+            "learning_rate": 1e-3,
+            "tau": 0.01,
+            "exploration_rate": 0.2,
+            "net_arch": "small",
+        }
+    )
+    kwargs = sample_rfpg_params(trial, n_actions=2, n_envs=1, additional_args={})
+    assert kwargs["batch_size"] == 64 and kwargs["gamma"] == pytest.approx(0.95)
+    assert kwargs["policy_kwargs"] == {"net_arch": [64, 64]}
+    model = RFPG("MlpPolicy", gym.make(LAKE), **kwargs)
+    assert model.exploration_rate == 0.2 and model.tau == 0.01
+
+
+def test_train_rfpg(tmp_path):
+    train_main(train_args("rfpg", tmp_path))
+    run = tmp_path / "rfpg" / f"{LAKE}_1"
+    model = RFPG.load(run / f"{LAKE}.zip", device="cpu")
+    assert model.num_timesteps == 300 and model._n_updates > 0
+    with np.load(run / "evaluations.npz") as evaluations:
+        assert list(evaluations["timesteps"]) == [150, 300]
+        # The env reports info["is_success"], so the zoo's EvalCallback stores the successes
+        assert evaluations["successes"].shape == (2, 2)
+    config = yaml.load((run / LAKE / "config.yml").read_text(), Loader=yaml.UnsafeLoader)
+    args = yaml.load((run / LAKE / "args.yml").read_text(), Loader=yaml.UnsafeLoader)
+    assert config["env_kwargs"] == {"start": "random"} and args["eval_env_kwargs"] == {"start": "fixed"}
+
+
+@pytest.mark.parametrize("algo", ["rfpg", "ddpg"])
+def test_train_and_enjoy(tmp_path, algo, capsys):
+    train_main(train_args(algo, tmp_path))
+    assert (tmp_path / algo / f"{LAKE}_1" / f"{LAKE}.zip").is_file()
+    capsys.readouterr()
+    enjoy_main(["--algo", algo, "--env", LAKE, "-f", str(tmp_path), "--no-render", "-n", "120", "--num-threads", "1"])
+    assert "Episode Length" in capsys.readouterr().out
+
+
+def test_suite_commands_evaluate_from_the_fixed_start(tmp_path):
+    runs = suite.plan(suite.SUITES["paper"])
+    assert len(runs) == 5 * 2 * 5
+    assert {run.n_timesteps for run in runs if run.env_id == LAKE} == {20_000}
+    for run in runs:
+        command = run.command(tmp_path)
+        assert command[command.index("--eval-env-kwargs") + 1] == "start:'fixed'"
+        assert command[command.index("-conf") + 1].endswith(suite.ALGORITHMS[run.key].conf)
+    quick = suite.plan(suite.SUITES["quick"], n_timesteps=2000)
+    assert {(run.n_timesteps, run.eval_freq) for run in quick} == {(2000, 200)}
+
+
+def test_suite_resume_marker(tmp_path):
+    run = suite.plan(suite.SUITES["smoke"])[0]
+    assert not suite.is_done(run, tmp_path)
+    run.folder(tmp_path).mkdir(parents=True)
+    (run.folder(tmp_path) / "result.json").write_text(json.dumps({"run": asdict(run)}))
+    assert suite.is_done(run, tmp_path)
+    # Changed settings redo the run
+    assert not suite.is_done(replace(run, n_timesteps=run.n_timesteps + 1), tmp_path)
+    assert not suite.is_done(replace(run, config_hash="0" * 12), tmp_path)
+
+
+def test_value_and_prediction_error():
+    env = gym.make("ContinuousFrozenLake8x8-v0").unwrapped
+    model = RFPG("MlpPolicy", env, policy_kwargs={"net_arch": [16]})
+    values, errors = suite.value_and_prediction_error(model, env, resolution=3)
+    assert values.shape == errors.shape == (24, 24)
+    assert np.all(np.isfinite(values)) and np.all(errors >= 0)
+
+
+def test_steps_to_success():
+    timesteps = np.array([100, 200, 300])
+    assert suite.steps_to_success(timesteps, np.array([0.2, 0.9, 1.0])) == 200
+    assert np.isnan(suite.steps_to_success(timesteps, np.array([0.2, 0.5, 0.8])))
+
+
+def test_speed(tmp_path):
+    output = tmp_path / "speed.md"
+    speed.main(["--rounds", "1", "--env-steps", "10", "--gradient-steps", "10", "--warmup", "300", "--output", str(output)])
+    table = output.read_text()
+    for name in ("RFPG", "DDPG", "TD3", "SAC"):
+        assert f"| {name} |" in table
+
+
+@pytest.mark.slow
+def test_suite_smoke(tmp_path, capsys):
+    suite.main(["--suite", "smoke", "--jobs", "2", "--output", str(tmp_path), "--progress-interval", "2"])
+    summary = (tmp_path / "summary.md").read_text()
+    assert "| RFPG | ContinuousFrozenLake-v0 | 400 | 1 |" in summary
+    assert "| DDPG (r = w) | ContinuousFrozenLake-v0 | 400 | 1 |" in summary
+    for name in ("learning_curves.png", "value_map.png", f"evaluations/rfpg_{LAKE}_seed0.csv"):
+        assert (tmp_path / name).stat().st_size > 0
+    header = (tmp_path / "evaluations" / f"ddpg_{LAKE}_seed0.csv").read_text().splitlines()[0]
+    assert header == "timesteps,success_rate,mean_return,std_return,mean_ep_length"
+    # A second call finds the runs done and only writes the report again
+    capsys.readouterr()
+    suite.main(["--suite", "smoke", "--jobs", "2", "--output", str(tmp_path)])
+    assert "2/2 runs already done, 0 to run" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_optimize_two_workers_share_a_journal(tmp_path):
+    storage = tmp_path / "study.log"
+    workers = [
+        subprocess.Popen(
+            [
+                *(sys.executable, "-m", "benchmarks.train", *train_args("rfpg", tmp_path / f"worker_{worker}", seed=worker)),
+                *("-optimize", "--n-trials", "1", "--n-evaluations", "1", "--sampler", "random", "--pruner", "none"),
+                *("--storage", str(storage), "--study-name", "rfpg-lake", "--no-optim-plots"),
+            ],
+            cwd=ROOT,
+            env=ENVIRON,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        for worker in range(2)
+    ]
+    for worker in workers:
+        output, _ = worker.communicate(timeout=300)
+        assert worker.returncode == 0, output
+    study = optuna.load_study(
+        study_name="rfpg-lake",
+        storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(storage))),
+    )
+    trials = study.get_trials(states=[optuna.trial.TrialState.COMPLETE])
+    assert len(trials) == 2
+    assert all("exploration_rate" in trial.params for trial in trials)

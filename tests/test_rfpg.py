@@ -1,0 +1,738 @@
+import csv
+import inspect
+import math
+import zipfile
+from copy import deepcopy
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from gymnasium.wrappers import RescaleAction
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.callbacks import (
+    BaseCallback,
+    CallbackList,
+    CheckpointCallback,
+    EvalCallback,
+    EveryNTimesteps,
+    StopTrainingOnRewardThreshold,
+)
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
+from stable_baselines3.common.utils import get_device
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+from torch import nn
+
+import sb3_rfpg_envs  # noqa: F401
+from sb3_rfpg import RFPG, RFPGPolicy, StateQuantityReplayBuffer
+from sb3_rfpg.rfpg import VALUE_TARGETS
+from sb3_rfpg_envs import ContinuousFrozenLakeEnv
+
+ENV_ID = "ContinuousFrozenLake-v0"
+# "module:id" makes the subprocesses of SubprocVecEnv import the module that registers the id
+SUBPROC_ENV_ID = "sb3_rfpg_envs:ContinuousFrozenLake-v0"
+TINY = dict(policy_kwargs=dict(net_arch=[16, 16]), learning_starts=100, batch_size=32)
+NETWORKS = ("actor", "actor_target", "value_net", "value_net_target", "predictor")
+OPTIMIZED_NETWORKS = ("actor", "value_net", "predictor")
+
+
+def make_model(env=ENV_ID, **kwargs) -> RFPG:
+    return RFPG("MlpPolicy", env, **{**TINY, **kwargs})
+
+
+def nested_equal(a, b) -> bool:
+    """Bit-exact equality of (nested dicts / lists of) tensors, arrays and plain values."""
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(nested_equal(a[key], b[key]) for key in a)
+    if isinstance(a, (list, tuple)):
+        return isinstance(b, (list, tuple)) and len(a) == len(b) and all(nested_equal(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, th.Tensor):
+        return isinstance(b, th.Tensor) and a.shape == b.shape and a.dtype == b.dtype and th.equal(a, b)
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and np.array_equal(a, b)
+    return a == b
+
+
+def read_progress_csv(path) -> list[dict[str, str]]:
+    with open(path) as file_handler:
+        return list(csv.DictReader(file_handler))
+
+
+def sample_observations(n: int = 20, seed: int = 0) -> np.ndarray:
+    space = gym.make(ENV_ID).observation_space
+    space.seed(seed)
+    return np.array([space.sample() for _ in range(n)])
+
+
+class NoisyReward(gym.Wrapper):
+    """Replaces the reward with noise from its own generator (so no global RNG is touched)."""
+
+    def __init__(self, env: gym.Env, nan: bool = False):
+        super().__init__(env)
+        self.nan = nan
+        self.rng = np.random.default_rng(12345)
+
+    def step(self, action):
+        obs, _, terminated, truncated, info = self.env.step(action)
+        reward = float("nan") if self.nan else float(self.rng.normal(scale=1000.0))
+        return obs, reward, terminated, truncated, info
+
+
+class StripStateQuantity(gym.Wrapper):
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = {key: value for key, value in info.items() if key != "state_quantity"}
+        return obs, reward, terminated, truncated, info
+
+
+class DictObservation(gym.ObservationWrapper):
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self.observation_space = spaces.Dict({"position": env.observation_space})
+
+    def observation(self, observation):
+        return {"position": observation}
+
+
+class CustomBuffer(StateQuantityReplayBuffer):
+    pass
+
+
+class CountCalls(BaseCallback):
+    def _on_step(self) -> bool:
+        return True
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Learning runs
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+def run_cases():
+    for value_target in VALUE_TARGETS:
+        # value_target="best" needs sampled actions (refused at construction, see test_invalid_arguments)
+        for n_action_samples in (4,) if value_target == "best" else (0, 4):
+            yield pytest.param(value_target, n_action_samples, id=f"{value_target}-{n_action_samples}")
+
+
+@pytest.mark.parametrize("value_target, n_action_samples", list(run_cases()))
+def test_run(value_target, n_action_samples):
+    model = make_model(value_target=value_target, n_action_samples=n_action_samples, target_policy_noise=0.1, seed=0)
+    model.learn(250)
+    assert model.num_timesteps == 250
+    assert model._n_updates == 150
+    for name in NETWORKS:
+        assert all(th.isfinite(param).all() for param in getattr(model, name).parameters()), name
+
+
+@pytest.mark.parametrize("train_freq", [(2, "episode"), (4, "step")])
+def test_train_freq(train_freq):
+    model = make_model(train_freq=train_freq, gradient_steps=-1, seed=0)
+    model.learn(250)
+    assert model._n_updates > 0
+
+
+def test_progress_bar():
+    model = make_model(seed=0)
+    model.learn(150, progress_bar=True)
+    assert model.num_timesteps == 150
+
+
+def test_tensorboard(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    model = make_model(tensorboard_log=str(tmp_path), seed=0)
+    model.learn(300, log_interval=1)
+    log_dir = tmp_path / "RFPG_1"
+    assert list(log_dir.glob("events.out.tfevents.*"))
+    accumulator = EventAccumulator(str(log_dir))
+    accumulator.Reload()
+    scalars = accumulator.Tags()["scalars"]
+    for key in ("train/prediction_loss", "train/value_loss", "train/actor_loss", "rollout/exploration_rate"):
+        assert key in scalars
+    # STYLE.md habit 6: n_updates is excluded from tensorboard
+    assert "train/n_updates" not in scalars
+
+
+def test_logged_keys(tmp_path):
+    model = make_model(seed=0)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(400, log_interval=1)
+    rows = read_progress_csv(tmp_path / "progress.csv")
+    for key in (
+        "train/prediction_loss",
+        "train/value_loss",
+        "train/actor_loss",
+        "train/n_updates",
+        "rollout/exploration_rate",
+    ):
+        values = [float(row[key]) for row in rows if row.get(key)]
+        assert values, f"{key} was never logged"
+        assert all(math.isfinite(value) for value in values), key
+    n_updates = [int(float(row["train/n_updates"])) for row in rows if row.get("train/n_updates")]
+    assert 0 < max(n_updates) <= model._n_updates
+    assert all(float(row["rollout/exploration_rate"]) == pytest.approx(0.1) for row in rows)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Callbacks
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+def test_callbacks(tmp_path):
+    eval_env = Monitor(gym.make(ENV_ID))
+    eval_callback = EvalCallback(
+        eval_env,
+        eval_freq=100,
+        n_eval_episodes=2,
+        log_path=str(tmp_path / "eval"),
+        best_model_save_path=str(tmp_path / "best"),
+    )
+    checkpoint_callback = CheckpointCallback(
+        save_freq=100, save_path=str(tmp_path / "checkpoints"), name_prefix="rfpg", save_replay_buffer=True
+    )
+    counter = CountCalls()
+    model = make_model(seed=0)
+    every_50_steps = EveryNTimesteps(n_steps=50, callback=counter)
+    model.learn(300, callback=CallbackList([eval_callback, checkpoint_callback, every_50_steps]))
+
+    assert eval_callback.n_calls == 300
+    assert (tmp_path / "eval" / "evaluations.npz").is_file()
+    assert (tmp_path / "best" / "best_model.zip").is_file()
+    assert len(np.load(tmp_path / "eval" / "evaluations.npz")["timesteps"]) == 3
+    for steps in (100, 200, 300):
+        assert (tmp_path / "checkpoints" / f"rfpg_{steps}_steps.zip").is_file()
+        assert (tmp_path / "checkpoints" / f"rfpg_replay_buffer_{steps}_steps.pkl").is_file()
+    assert counter.n_calls == 6
+    # A checkpoint is a model that loads
+    RFPG.load(tmp_path / "checkpoints" / "rfpg_200_steps.zip")
+
+
+def test_stop_training_on_reward_threshold():
+    stop_callback = StopTrainingOnRewardThreshold(reward_threshold=-1e9)
+    eval_env = Monitor(gym.make(ENV_ID))
+    eval_callback = EvalCallback(eval_env, eval_freq=150, n_eval_episodes=1, callback_on_new_best=stop_callback)
+    model = make_model(seed=0)
+    model.learn(1000, callback=eval_callback)
+    assert stop_callback.n_calls == 1
+    assert model.num_timesteps == 150
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Vectorised and wrapped envs
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("vec_env_cls", [DummyVecEnv, SubprocVecEnv])
+def test_vec_env(vec_env_cls):
+    env = make_vec_env(SUBPROC_ENV_ID, n_envs=2, seed=0, vec_env_cls=vec_env_cls)
+    try:
+        model = make_model(env, seed=0)
+        model.learn(300)
+        assert model.num_timesteps == 300
+        assert model.replay_buffer.n_envs == 2
+        assert model.replay_buffer.pos == 150
+        assert model._n_updates > 0
+    finally:
+        env.close()
+
+
+def test_vec_normalize():
+    env = VecNormalize(make_vec_env(ENV_ID, n_envs=1, seed=0), norm_obs=True, norm_reward=False)
+    model = make_model(env, seed=0)
+    model.learn(300)
+    assert model.get_vec_normalize_env() is env
+    assert env.obs_rms.count > 300
+    # The buffer keeps raw observations and samples them normalised
+    raw = model.replay_buffer.observations[: model.replay_buffer.pos, 0]
+    assert env.observation_space.contains(raw.max(axis=0)) and env.observation_space.contains(raw.min(axis=0))
+    data = model.replay_buffer._get_samples(np.arange(10), env=env)
+    np.testing.assert_allclose(data.observations.numpy(), env.normalize_obs(raw[:10]), rtol=1e-6)
+
+
+def test_monitor(tmp_path):
+    env = Monitor(gym.make(ENV_ID), filename=str(tmp_path / "run"))
+    model = make_model(env, seed=0)
+    model.learn(300)
+    assert len(model.ep_info_buffer) > 0
+    with open(tmp_path / "run.monitor.csv") as file_handler:
+        lines = file_handler.read().splitlines()
+    # A JSON header, the column names, then one line per episode
+    assert len(lines) - 2 == model._episode_num
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Save / load
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+def test_save_load(tmp_path):
+    model = make_model(seed=0)
+    model.learn(300)
+    observations = sample_observations()
+    actions, _ = model.predict(observations, deterministic=True)
+    model.save(tmp_path / "rfpg.zip")
+
+    loaded = RFPG.load(tmp_path / "rfpg.zip")
+    np.testing.assert_array_equal(loaded.predict(observations, deterministic=True)[0], actions)
+    for name in NETWORKS:
+        # The aliases point into the loaded policy, and hold the saved weights
+        assert getattr(loaded, name) is getattr(loaded.policy, name)
+        assert nested_equal(getattr(loaded, name).state_dict(), getattr(model, name).state_dict()), name
+    for name in OPTIMIZED_NETWORKS:
+        saved_state = getattr(model, name).optimizer.state_dict()
+        assert len(saved_state["state"]) > 0, "the optimizer never stepped: the comparison would be vacuous"
+        loaded_network = getattr(loaded, name)
+        assert nested_equal(loaded_network.optimizer.state_dict(), saved_state), name
+        # ... and steps the loaded network's own parameters
+        optimized = {id(param) for group in loaded_network.optimizer.param_groups for param in group["params"]}
+        assert optimized == {id(param) for param in loaded_network.parameters()}
+
+
+def test_load_with_env(tmp_path):
+    model = make_model(seed=0)
+    model.learn(200)
+    model.save(tmp_path / "rfpg.zip")
+    loaded = RFPG.load(tmp_path / "rfpg.zip", env=gym.make(ENV_ID))
+    assert loaded.get_env() is not None
+    loaded.learn(100, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 300
+    assert loaded._n_updates > model._n_updates
+
+
+NON_DEFAULT_ARGUMENTS = dict(
+    learning_rate=5e-4,
+    buffer_size=5_000,
+    learning_starts=50,
+    batch_size=16,
+    tau=0.01,
+    gamma=0.9,
+    train_freq=(2, "step"),
+    gradient_steps=2,
+    exploration_rate=0.3,
+    action_noise=NormalActionNoise(np.zeros(2), 0.1 * np.ones(2)),
+    value_target="sampled",
+    target_policy_noise=0.1,
+    target_noise_clip=0.3,
+    n_action_samples=4,
+    improvement_coef=0.5,
+    replay_buffer_class=CustomBuffer,
+    # SB3 refuses optimize_memory_usage together with handle_timeout_termination
+    replay_buffer_kwargs=dict(handle_timeout_termination=False),
+    optimize_memory_usage=True,
+    stats_window_size=10,
+    tensorboard_log="set in the test",
+    policy_kwargs=dict(net_arch=[8, 8], n_values=3),
+    verbose=1,
+    seed=7,
+    device="cpu",
+)
+
+
+def assert_has_arguments(model: RFPG, arguments: dict) -> None:
+    for name, value in arguments.items():
+        if name == "train_freq":
+            assert model.train_freq == TrainFreq(value[0], TrainFrequencyUnit(value[1]))
+        elif name == "device":
+            assert model.device == th.device(value)
+        elif name == "stats_window_size":
+            assert model._stats_window_size == value
+        elif name == "action_noise":
+            assert isinstance(model.action_noise, NormalActionNoise)
+            np.testing.assert_array_equal(model.action_noise._mu, value._mu)
+            np.testing.assert_array_equal(model.action_noise._sigma, value._sigma)
+        else:
+            assert getattr(model, name) == value, name
+
+
+def test_save_load_keeps_every_constructor_argument(tmp_path):
+    arguments = {**NON_DEFAULT_ARGUMENTS, "tensorboard_log": str(tmp_path / "tb")}
+    signature = inspect.signature(RFPG.__init__).parameters
+    # A new constructor argument must be added here, with a non-default value
+    assert set(arguments) == set(signature) - {"self", "policy", "env", "_init_setup_model"}
+    for name, value in arguments.items():
+        assert value is not signature[name].default and value != signature[name].default, name
+
+    model = RFPG("MlpPolicy", ENV_ID, **arguments)
+    assert_has_arguments(model, arguments)
+    model.learn(100)
+    model.save(tmp_path / "rfpg.zip")
+
+    loaded = RFPG.load(tmp_path / "rfpg.zip", device="cpu")
+    assert_has_arguments(loaded, arguments)
+    # ... and they are used, not only stored
+    assert isinstance(loaded.replay_buffer, CustomBuffer)
+    assert loaded.replay_buffer.optimize_memory_usage and not loaded.replay_buffer.handle_timeout_termination
+    assert loaded.replay_buffer.buffer_size == 5_000
+    assert loaded.value_net.n_values == 3 and len(loaded.value_net.value_networks) == 3
+    assert loaded.actor.optimizer.param_groups[0]["lr"] == 5e-4
+    loaded.set_env(gym.make(ENV_ID))
+    loaded.learn(50)
+    assert loaded.ep_info_buffer.maxlen == 10
+
+
+def test_save_load_replay_buffer_and_resume(tmp_path):
+    # learning_starts > total steps: uniformly random actions, so special states are reached
+    model = make_model(seed=0, learning_starts=1000)
+    model.learn(200)
+    model.save(tmp_path / "rfpg.zip")
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+
+    loaded = RFPG.load(tmp_path / "rfpg.zip", env=gym.make(ENV_ID))
+    assert loaded.replay_buffer.size() == 0
+    loaded.load_replay_buffer(tmp_path / "buffer.pkl")
+    buffer = loaded.replay_buffer
+    assert isinstance(buffer, StateQuantityReplayBuffer) and buffer.pos == 200
+    for field in ("observations", "next_observations", "actions", "dones", "timeouts", "state_quantities"):
+        np.testing.assert_array_equal(getattr(buffer, field), getattr(model.replay_buffer, field))
+    assert buffer.sample(8).state_quantities.shape == (8, 1)
+
+    loaded.learn(100, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 300 and buffer.pos == 300
+    # The transitions added after loading carry their w: what add() writes is what sampling reads
+    w_of = ContinuousFrozenLakeEnv(map_name="4x4").state_quantity
+    new = slice(200, 300)
+    expected = w_of(buffer.next_observations[new, 0])
+    assert np.any(expected != 0), "no special state reached: the checks below would be vacuous"
+    np.testing.assert_array_equal(buffer.state_quantities[new, 0], expected)
+    np.testing.assert_array_equal(buffer._get_samples(np.arange(200, 300)).state_quantities.numpy()[:, 0], expected)
+
+
+def test_resume_learning_continues_num_timesteps():
+    model = make_model(seed=0)
+    model.learn(200)
+    n_updates = model._n_updates
+    model.learn(100, reset_num_timesteps=False)
+    assert model.num_timesteps == 300
+    assert model._n_updates == n_updates + 100
+    model.learn(100)
+    assert model.num_timesteps == 100
+
+
+def test_set_env():
+    model = make_model(seed=0)
+    model.learn(150)
+    env = make_vec_env(ENV_ID, n_envs=1, seed=1)
+    model.set_env(env)
+    assert model.get_env() is env
+    model.learn(100, reset_num_timesteps=False)
+    assert model.num_timesteps == 250
+    with pytest.raises(ValueError, match="Observation spaces do not match"):
+        model.set_env(gym.make("ContinuousFrozenLake8x8-v0"))
+
+
+def test_get_set_parameters():
+    model = make_model(seed=0)
+    model.learn(200)
+    parameters = deepcopy(model.get_parameters())
+    assert set(parameters) == {"policy", "actor.optimizer", "value_net.optimizer", "predictor.optimizer"}
+    observations = sample_observations()
+    actions, _ = model.predict(observations, deterministic=True)
+
+    model.learn(150, reset_num_timesteps=False)
+    assert not nested_equal(model.get_parameters(), parameters)
+    model.set_parameters(parameters, exact_match=True)
+    assert nested_equal(model.get_parameters(), parameters)
+    np.testing.assert_array_equal(model.predict(observations, deterministic=True)[0], actions)
+
+    other = make_model(seed=1)
+    other.set_parameters(parameters, exact_match=True)
+    np.testing.assert_array_equal(other.predict(observations, deterministic=True)[0], actions)
+
+
+@pytest.mark.parametrize("value_target", VALUE_TARGETS)
+def test_deterministic_training(value_target):
+    def train(seed):
+        model = make_model(seed=seed, value_target=value_target)
+        model.learn(250)
+        return model.get_parameters()
+
+    parameters = train(0)
+    assert nested_equal(train(0), parameters)
+    assert not nested_equal(train(1), parameters)
+
+
+def test_device_auto():
+    model = make_model(device="auto", seed=0)
+    assert model.device == get_device("auto")
+    assert all(param.device.type == model.device.type for param in model.policy.parameters())
+    model.learn(150)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Reward-free for real
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("nan", [False, True])
+@pytest.mark.parametrize("vec_normalize", [False, True])
+def test_reward_is_never_read(nan, vec_normalize):
+    def train(wrap):
+        # The wrapper goes inside Monitor, as a reward-reporting env would be
+        env = make_vec_env(lambda: wrap(gym.make(ENV_ID)), n_envs=1, seed=0)
+        if vec_normalize:
+            # A normalised reward must not leak in either
+            env = VecNormalize(env, norm_obs=False, norm_reward=True)
+        model = make_model(env, seed=0)
+        model.learn(300)
+        return model
+
+    plain = train(lambda env: env)
+    noisy = train(lambda env: NoisyReward(env, nan=nan))
+    assert nested_equal(noisy.get_parameters(), plain.get_parameters())
+    for field in ("observations", "actions", "next_observations", "state_quantities"):
+        np.testing.assert_array_equal(getattr(noisy.replay_buffer, field), getattr(plain.replay_buffer, field))
+    # The noise did reach the env's reward (NaN != anything)
+    assert noisy.ep_info_buffer[0]["r"] != plain.ep_info_buffer[0]["r"]
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Bad input
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+def test_discrete_action_space_refused():
+    with pytest.raises(AssertionError, match=r"The algorithm only supports .*Box.* as action spaces but Discrete"):
+        make_model("CartPole-v1")
+
+
+def test_dict_observation_space_refused():
+    env = DictObservation(gym.make(ENV_ID))
+    with pytest.raises(NotImplementedError, match=r"Box observation spaces only.*FlattenObservation"):
+        RFPG(RFPGPolicy, env, **TINY)
+
+
+def test_dict_observation_space_refused_with_policy_name():
+    env = DictObservation(gym.make(ENV_ID))
+    with pytest.raises(NotImplementedError, match="FlattenObservation"):
+        make_model(env)
+
+
+@pytest.mark.parametrize(
+    "make_env",
+    [lambda: gym.make("MountainCarContinuous-v0"), lambda: StripStateQuantity(gym.make(ENV_ID))],
+    ids=["MountainCarContinuous", "stripped"],
+)
+def test_missing_state_quantity_fails_at_first_step(make_env):
+    model = make_model(make_env(), seed=0)
+    with pytest.raises(ValueError, match=r"info\['state_quantity'\]"):
+        model.learn(100)
+    assert model.num_timesteps == 1
+    assert model.replay_buffer.size() == 0
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(value_target="bootstrapped"), "value_target"),
+        (dict(replay_buffer_class=ReplayBuffer), "StateQuantityReplayBuffer"),
+        (dict(value_target="best", n_action_samples=0), "n_action_samples"),
+    ],
+)
+def test_invalid_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        make_model(**kwargs)
+
+
+def test_corrupt_model_file(tmp_path):
+    path = tmp_path / "garbage.zip"
+    path.write_bytes(b"this is not a zip file" * 100)
+    with pytest.raises(ValueError, match="wasn't a zip-file"):
+        RFPG.load(path)
+
+    model = make_model(seed=0)
+    model.save(tmp_path / "rfpg.zip")
+    data = (tmp_path / "rfpg.zip").read_bytes()
+    (tmp_path / "truncated.zip").write_bytes(data[: len(data) // 2])
+    # SB3 raises AssertionError("No data found in the saved file"): the first half still holds the
+    # nested zip of a .pth member, so zipfile opens it and finds no "data" member
+    with pytest.raises((ValueError, AssertionError)):
+        RFPG.load(tmp_path / "truncated.zip")
+
+    # A valid archive with a garbled member: SB3 passes the decoding error through
+    with zipfile.ZipFile(tmp_path / "rfpg.zip") as archive, zipfile.ZipFile(tmp_path / "bad_data.zip", "w") as out:
+        for name in archive.namelist():
+            out.writestr(name, b"\x00\xff garbage" if name == "data" else archive.read(name))
+    with pytest.raises(UnicodeDecodeError):
+        RFPG.load(tmp_path / "bad_data.zip")
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Exploration
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+def rescaled_env() -> gym.Env:
+    # An asymmetric action space [0, 4], so that scaled (buffer) and unscaled (env) actions differ
+    return RescaleAction(gym.make(ENV_ID), np.zeros(2, dtype=np.float32), np.full(2, 4.0, dtype=np.float32))
+
+
+def explore(exploration_rate, n_steps: int = 1000) -> tuple[RFPG, np.ndarray, np.ndarray]:
+    """
+    Collect ``n_steps`` with a frozen action network (no warm-up, no update).
+    :return: the model, the buffer actions and whether each was random (it differs from A(s))
+    """
+    env = rescaled_env()
+    model = make_model(env, exploration_rate=exploration_rate, learning_starts=0, gradient_steps=0, seed=0)
+    model.learn(n_steps)
+    buffer = model.replay_buffer
+    actions = buffer.actions[: buffer.pos, 0]
+    with th.no_grad():
+        policy_actions = model.actor(th.as_tensor(buffer.observations[: buffer.pos, 0])).numpy()
+    is_random = ~np.isclose(actions, policy_actions, atol=1e-5).all(axis=1)
+    return model, actions, is_random
+
+
+@pytest.mark.parametrize("exploration_rate", [0.0, 0.5, 1.0])
+def test_exploration_rate(exploration_rate):
+    _, actions, is_random = explore(exploration_rate)
+    # 6 standard deviations of a binomial fraction over 1000 steps
+    assert abs(is_random.mean() - exploration_rate) <= 6 * math.sqrt(0.25 / 1000) + 1e-9
+    assert np.all(np.abs(actions) <= 1.0)
+    if exploration_rate == 1.0:
+        # Uniform on [-1, 1] in the scaled units of the buffer: mean 0, variance 1/3, reaching both ends
+        np.testing.assert_allclose(actions.mean(axis=0), 0.0, atol=0.1)
+        np.testing.assert_allclose(actions.var(axis=0), 1 / 3, atol=0.05)
+        assert np.all(actions.min(axis=0) < -0.95) and np.all(actions.max(axis=0) > 0.95)
+
+
+def test_exploration_schedule(tmp_path):
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining
+
+    env = rescaled_env()
+    n_steps = 1000
+    model = make_model(env, exploration_rate=schedule, learning_starts=0, gradient_steps=0, seed=0)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(n_steps, log_interval=1)
+
+    rows = read_progress_csv(tmp_path / "progress.csv")
+    assert len(rows) > 5
+    for row in rows:
+        progress_remaining = 1 - float(row["time/total_timesteps"]) / n_steps
+        assert float(row["rollout/exploration_rate"]) == pytest.approx(schedule(progress_remaining), abs=1e-6)
+    assert model.current_exploration_rate == pytest.approx(0.0)
+
+    # The actions follow it: ~90 % random in the first 200 steps, ~10 % in the last 200
+    buffer = model.replay_buffer
+    with th.no_grad():
+        policy_actions = model.actor(th.as_tensor(buffer.observations[:n_steps, 0])).numpy()
+    is_random = ~np.isclose(buffer.actions[:n_steps, 0], policy_actions, atol=1e-5).all(axis=1)
+    assert is_random[:200].mean() > 0.75 and is_random[-200:].mean() < 0.25
+
+    model.save(tmp_path / "rfpg.zip")
+    loaded = RFPG.load(tmp_path / "rfpg.zip")
+    assert loaded.exploration_schedule(0.25) == pytest.approx(0.25)
+
+
+def test_save_load_keeps_current_exploration_rate(tmp_path):
+    model = make_model(exploration_rate=lambda progress_remaining: progress_remaining, gradient_steps=0, seed=0)
+    model.learn(200)
+    model._total_timesteps = 400  # as if stopped half-way through learn(400)
+    model._update_current_progress_remaining(model.num_timesteps, model._total_timesteps)
+    model._on_step()
+    assert model.current_exploration_rate == pytest.approx(0.5)
+    model.save(tmp_path / "rfpg.zip")
+    loaded = RFPG.load(tmp_path / "rfpg.zip")
+    assert loaded.current_exploration_rate == pytest.approx(0.5)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Signature (STYLE.md habit 1 and "habits not to take" 1)
+# ---------------------------------------------------------------------------------------------------------------------
+
+# Set by RFPG itself, not forwarded
+NOT_FORWARDED = {
+    "self",
+    "sde_support",
+    "supported_action_spaces",
+    "support_multi_env",
+    "use_sde",
+    "sde_sample_freq",
+    "use_sde_at_warmup",
+    "n_steps",
+    "monitor_wrapper",
+}
+# Defaults RFPG changes on purpose (train_freq=1 means the parent's (1, "step"))
+DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "gamma": 0.95, "train_freq": 1}
+
+
+def test_signature_forwards_parent_arguments():
+    parent = inspect.signature(OffPolicyAlgorithm.__init__).parameters
+    ours = inspect.signature(RFPG.__init__).parameters
+    assert set(DIFFERENT_DEFAULTS) <= set(parent)
+    for name, param in parent.items():
+        if name in NOT_FORWARDED:
+            continue
+        assert name in ours, f"RFPG.__init__ drops the parent argument {name!r}"
+        expected = DIFFERENT_DEFAULTS.get(name, param.default)
+        assert ours[name].default == expected, f"{name}: default {ours[name].default!r}, expected {expected!r}"
+        if name in DIFFERENT_DEFAULTS:
+            assert param.default != expected, f"{name} no longer differs from the parent: remove it from DIFFERENT_DEFAULTS"
+
+
+@pytest.mark.parametrize("value_target", VALUE_TARGETS)
+def test_docstring_documents_every_value_target(value_target):
+    documentation = RFPG.__doc__.split(":param value_target:")[1].split(":param")[0]
+    assert f'``"{value_target}"``' in documentation
+
+
+def test_docstring_documents_every_argument():
+    for name in inspect.signature(RFPG.__init__).parameters:
+        if name != "self":
+            assert f":param {name}:" in RFPG.__doc__, name
+    for name in inspect.signature(RFPGPolicy.__init__).parameters:
+        if name != "self":
+            assert f":param {name}:" in RFPGPolicy.__doc__, name
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Policy
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+def layer_sizes(network: nn.Module) -> list[int]:
+    return [module.out_features for module in network.modules() if isinstance(module, nn.Linear)]
+
+
+def test_net_arch_list():
+    model = make_model(policy_kwargs=dict(net_arch=[16, 8]))
+    # Hidden layers, then the output: an action (2), one value per head, a predicted observation (2)
+    assert layer_sizes(model.actor) == layer_sizes(model.actor_target) == [16, 8, 2]
+    assert layer_sizes(model.value_net) == layer_sizes(model.value_net_target) == [16, 8, 1, 16, 8, 1]
+    assert layer_sizes(model.predictor) == [16, 8, 2]
+
+
+def test_net_arch_dict():
+    model = make_model(policy_kwargs=dict(net_arch=dict(pi=[8], vf=[12, 12], pn=[20, 20, 20]), n_values=3))
+    assert layer_sizes(model.actor) == layer_sizes(model.actor_target) == [8, 2]
+    assert layer_sizes(model.value_net) == layer_sizes(model.value_net_target) == [12, 12, 1] * 3
+    assert layer_sizes(model.predictor) == [20, 20, 20, 2]
+    model.learn(150)
+
+
+def test_net_arch_unknown_key():
+    with pytest.raises(ValueError, match=r"Unknown net_arch keys \['qf'\]"):
+        make_model(policy_kwargs=dict(net_arch=dict(pi=[8], qf=[8])))
+
+
+@pytest.mark.parametrize("vec_normalize", [False, True])
+def test_perfect_predictor_reproduces_next_observation(vec_normalize):
+    # eq. 7 regresses P(s, a) onto s': a prediction network whose delta is the label must give back s'
+    env = make_vec_env(ENV_ID, n_envs=1, seed=0, env_kwargs=dict(start="random"))
+    if vec_normalize:
+        env = VecNormalize(env, norm_obs=True, norm_reward=False)
+    model = make_model(env, seed=0, learning_starts=300)
+    model.learn(300)
+    data = model.replay_buffer.sample(256, env=model.get_vec_normalize_env())
+    predictor = model.predictor
+    predictor.predict_delta = lambda obs, actions: predictor.delta_target(obs, data.next_observations)
+    with th.no_grad():
+        predicted = predictor(data.observations, data.actions)
+    th.testing.assert_close(predicted, data.next_observations)
