@@ -21,6 +21,7 @@ RESULTS = Path(__file__).parent / "results" / "ablation"
 # Each variant: RFPG keyword arguments on top of the defaults
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
+    "separate_special_loss": {},
     "sampled": {"value_target": "sampled"},
     "best": {"value_target": "best"},
     "lr_3e-4": {"learning_rate": 3e-4},
@@ -35,6 +36,22 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "eps_0.3": {"exploration_rate": 0.3},
     "eps_0.0": {"exploration_rate": 0.0},
 }
+
+
+def separate_special_loss_rfpg():
+    """RFPG whose value loss averages the special states apart from the general states and adds both means."""
+    from torch.nn import functional as F
+
+    from sb3_rfpg import RFPG
+
+    class SeparateSpecialLossRFPG(RFPG):
+        def _value_loss(self, values, targets, n_general):
+            loss = F.mse_loss(values[:n_general], targets[:n_general].expand_as(values[:n_general]))
+            if len(values) > n_general:
+                loss = loss + F.mse_loss(values[n_general:], targets[n_general:].expand_as(values[n_general:]))
+            return loss
+
+    return SeparateSpecialLossRFPG
 
 
 def evaluate_success(model, env_id: str, n_episodes: int, seed: int) -> float:
@@ -71,7 +88,8 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
                 curve.append((self.num_timesteps, evaluate_success(self.model, env_id, eval_episodes, 10_000)))
             return True
 
-    model = RFPG("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **VARIANTS[variant])
+    algorithm = separate_special_loss_rfpg() if variant == "separate_special_loss" else RFPG
+    model = algorithm("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **VARIANTS[variant])
     start = time.perf_counter()
     model.learn(steps, callback=Evaluate())
     return {"variant": variant, "seed": seed, "curve": curve, "seconds": time.perf_counter() - start}

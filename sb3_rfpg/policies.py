@@ -51,9 +51,29 @@ class BoxNormalizeExtractor(BaseFeaturesExtractor):
         return (th.flatten(observations, start_dim=1) - self.centre) / self.half_width
 
 
+class EnsembleLinear(nn.Module):
+    """
+    ``n_members`` independent linear layers applied in one batched matrix product, initialised as ``nn.Linear``.
+
+    :param n_members: number of independent layers
+    :param in_features: size of each input sample
+    :param out_features: size of each output sample
+    """
+
+    def __init__(self, n_members: int, in_features: int, out_features: int):
+        super().__init__()
+        bound = 1.0 / np.sqrt(in_features)
+        self.weight = nn.Parameter(th.empty(n_members, in_features, out_features).uniform_(-bound, bound))
+        self.bias = nn.Parameter(th.empty(n_members, 1, out_features).uniform_(-bound, bound))
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        """:param x: shape (n_members, batch, in_features); :return: shape (n_members, batch, out_features)"""
+        return th.baddbmm(self.bias, x, self.weight)
+
+
 class ValueNet(BaseModel):
     """
-    State-value network G(s) of eq. 5 and 6, as ``n_values`` independent heads.
+    State-value network G(s) of eq. 5 and 6, as ``n_values`` independent MLPs evaluated together.
 
     The head is linear: the value targets are clipped to [-1, 1] instead (eq. 5), so that a saturated tanh
     cannot flatten G and take the actor's gradient away.
@@ -65,7 +85,7 @@ class ValueNet(BaseModel):
     :param features_dim: number of features
     :param activation_fn: activation function
     :param normalize_images: whether to normalize images (unused for Box observations)
-    :param n_values: number of value heads; their minimum is the target (clipped double learning, as in TD3)
+    :param n_values: number of value networks; their minimum is the target (clipped double learning, as in TD3)
     """
 
     features_extractor: BaseFeaturesExtractor
@@ -85,14 +105,17 @@ class ValueNet(BaseModel):
             observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
         )
         self.n_values = n_values
-        self.value_networks = nn.ModuleList(
-            [nn.Sequential(*create_mlp(features_dim, 1, net_arch, activation_fn)) for _ in range(n_values)]
-        )
+        layers: list[nn.Module] = []
+        for in_features, out_features in zip([features_dim, *net_arch], net_arch, strict=False):
+            layers += [EnsembleLinear(n_values, in_features, out_features), activation_fn()]
+        layers.append(EnsembleLinear(n_values, ([features_dim, *net_arch])[-1], 1))
+        self.value_networks = nn.Sequential(*layers)
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
-        """:return: the value of every head, shape (batch, n_values)"""
+        """:return: the value of every network, shape (batch, n_values)"""
         features = self.extract_features(obs, self.features_extractor)
-        return th.cat([value_net(features) for value_net in self.value_networks], dim=1)
+        values = self.value_networks(features.unsqueeze(0).expand(self.n_values, -1, -1))  # (n_values, batch, 1)
+        return values.squeeze(-1).T
 
 
 class PredictionNet(BaseModel):

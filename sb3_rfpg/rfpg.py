@@ -249,6 +249,17 @@ class RFPG(OffPolicyAlgorithm):
         best_values, best_idx = values.max(dim=1, keepdim=True)
         return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values
 
+    def _value_loss(self, values: th.Tensor, targets: th.Tensor, n_general: int) -> th.Tensor:
+        """
+        eq. 6: one mean of the squared errors over the sampled states (general states, regressed to their
+        bootstrapped targets) and the special next states in the batch (regressed to their own w).
+
+        :param values: G of every value network, shape (n_general + n_special, n_values)
+        :param targets: shape (n_general + n_special, 1)
+        :param n_general: number of general states, the first rows
+        """
+        return F.mse_loss(values, targets.expand_as(values))
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # Switch to train mode (this affects batch norm / dropout)
         self.policy.set_training_mode(True)
@@ -275,18 +286,11 @@ class RFPG(OffPolicyAlgorithm):
                 # eq. 5: general states are regressed to gamma * G-target(p), special states to their own w
                 value_targets = self._value_targets(replay_data)  # (batch, 1)
                 special = self._special_mask(replay_data).squeeze(1)  # (batch,)
-                if self.n_action_samples > 0:
-                    improvement_actions, improvement_values = self._best_sampled_actions(observations, self.value_net)
 
-            # Optimize the value network G, line 9, eq. 6: (target - G(s))^2 for every head
-            n_special = int(special.sum())
-            values = self.value_net(
-                th.cat([observations, replay_data.next_observations[special]])
-            )  # (batch + n_special, n_values)
-            value_loss = F.mse_loss(values[:batch_size], value_targets.expand(-1, values.shape[1]))
-            if n_special > 0:
-                special_targets = replay_data.state_quantities[special].expand(-1, values.shape[1])
-                value_loss = value_loss + F.mse_loss(values[batch_size:], special_targets)
+            # Optimize the value network G, line 9, eq. 6: (target - G)^2 for every value network
+            values = self.value_net(th.cat([observations, replay_data.next_observations[special]]))
+            targets = th.cat([value_targets, replay_data.state_quantities[special]])
+            value_loss = self._value_loss(values, targets, n_general=batch_size)
             value_losses.append(value_loss.item())
             self.value_net.optimizer.zero_grad()
             value_loss.backward()
@@ -299,6 +303,8 @@ class RFPG(OffPolicyAlgorithm):
             actor_loss = -action_values.mean()
             if self.n_action_samples > 0:
                 # Policy improvement: pull A(s) towards a sampled action that G(P(s, .)) rates higher
+                with th.no_grad():
+                    improvement_actions, improvement_values = self._best_sampled_actions(observations, self.value_net)
                 better = (improvement_values > action_values.detach()).float()
                 improvement_loss = (better * (actions - improvement_actions) ** 2).sum(dim=1, keepdim=True).mean()
                 actor_loss = actor_loss + self.improvement_coef * improvement_loss
