@@ -59,7 +59,8 @@ class RFPG(OffPolicyAlgorithm):
         value target (target policy smoothing, as in TD3); 0 disables it
     :param target_noise_clip: Limit for absolute value of the target policy smoothing noise
     :param n_action_samples: number of uniformly random actions compared with A(s) under G(P(s, .)) in the
-        policy-improvement term of the actor loss; 0 disables the term (pure eq. 4)
+        policy-improvement term of the actor loss (and in the ``"best"`` value target); 0 (default) disables the
+        term: the actor loss is eq. 4 alone
     :param improvement_coef: weight of the policy-improvement term
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
@@ -105,7 +106,7 @@ class RFPG(OffPolicyAlgorithm):
         value_target: str = "predicted",
         target_policy_noise: float = 0.2,
         target_noise_clip: float = 0.5,
-        n_action_samples: int = 16,
+        n_action_samples: int = 0,
         improvement_coef: float = 1.0,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,

@@ -31,6 +31,7 @@ from torch import nn
 
 import sb3_rfpg_envs  # noqa: F401
 from sb3_rfpg import RFPG, RFPGPolicy, StateQuantityReplayBuffer
+from sb3_rfpg.policies import EnsembleLinear
 from sb3_rfpg.rfpg import VALUE_TARGETS
 from sb3_rfpg_envs import ContinuousFrozenLakeEnv
 
@@ -370,7 +371,7 @@ def test_save_load_keeps_every_constructor_argument(tmp_path):
     assert isinstance(loaded.replay_buffer, CustomBuffer)
     assert loaded.replay_buffer.optimize_memory_usage and not loaded.replay_buffer.handle_timeout_termination
     assert loaded.replay_buffer.buffer_size == 5_000
-    assert loaded.value_net.n_values == 3 and len(loaded.value_net.value_networks) == 3
+    assert loaded.value_net.n_values == 3 and loaded.value_net(th.zeros((1, 2))).shape == (1, 3)
     assert loaded.actor.optimizer.param_groups[0]["lr"] == 5e-4
     loaded.set_env(gym.make(ENV_ID))
     loaded.learn(50)
@@ -449,7 +450,7 @@ def test_get_set_parameters():
 @pytest.mark.parametrize("value_target", VALUE_TARGETS)
 def test_deterministic_training(value_target):
     def train(seed):
-        model = make_model(seed=seed, value_target=value_target)
+        model = make_model(seed=seed, value_target=value_target, n_action_samples=4)
         model.learn(250)
         return model.get_parameters()
 
@@ -698,7 +699,17 @@ def test_docstring_documents_every_argument():
 
 
 def layer_sizes(network: nn.Module) -> list[int]:
-    return [module.out_features for module in network.modules() if isinstance(module, nn.Linear)]
+    """Output sizes of the linear layers; each value network of an ensemble counts once per member."""
+    sizes: list[list[int]] = [[]]
+    for module in network.modules():
+        if isinstance(module, nn.Linear):
+            sizes[0].append(module.out_features)
+        elif isinstance(module, EnsembleLinear):
+            n_members, _, out_features = module.weight.shape
+            sizes += [[] for _ in range(n_members + 1 - len(sizes))]
+            for member in range(n_members):
+                sizes[member + 1].append(out_features)
+    return [size for member_sizes in sizes for size in member_sizes]
 
 
 def test_net_arch_list():
