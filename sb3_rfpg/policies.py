@@ -40,6 +40,9 @@ class BoxNormalizeExtractor(BaseFeaturesExtractor):
     :param observation_space: a Box observation space
     """
 
+    centre: th.Tensor
+    half_width: th.Tensor
+
     def __init__(self, observation_space: spaces.Box) -> None:
         check_box_observation_space(observation_space)
         super().__init__(observation_space, int(np.prod(observation_space.shape)))
@@ -135,6 +138,9 @@ class PredictionNet(BaseModel):
     """
 
     features_extractor: BaseFeaturesExtractor
+    half_width: th.Tensor
+    low: th.Tensor
+    high: th.Tensor
 
     def __init__(
         self,
