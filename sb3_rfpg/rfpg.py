@@ -224,13 +224,13 @@ class RFPG(OffPolicyAlgorithm):
             if self.value_target == "best":
                 _, sampled_values = self._best_sampled_actions(replay_data.observations, self.value_net_target)
                 next_values = th.maximum(next_values, sampled_values)
+            targets = self.gamma * next_values
         else:
             # TD(0) on the sampled transition: a special next state contributes its own w
             next_values = self.value_net_target(replay_data.next_observations).min(dim=1, keepdim=True).values
-            special = self._special_mask(replay_data)
-            next_values = th.where(special, replay_data.state_quantities / self.gamma, next_values)
-        # eq. 5: V(s) = gamma * V(s'), bounded by the special states' values
-        return (self.gamma * next_values).clamp(-1.0, 1.0)
+            targets = th.where(self._special_mask(replay_data), replay_data.state_quantities, self.gamma * next_values)
+        # eq. 5: V(s) = gamma * V(next), bounded by the special states' values
+        return targets.clamp(-1.0, 1.0)
 
     @staticmethod
     def _special_mask(replay_data: StateQuantitySamples) -> th.Tensor:

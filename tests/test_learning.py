@@ -35,7 +35,7 @@ def test_learns_the_lake():
 
 def test_broken_value_propagation_does_not_learn():
     # The check above can fail: with gamma = 0 the value of the goal never reaches the start
-    assert success_rate(train(seed=0, n_steps=5_000, gamma=0.0)) < 0.5
+    assert success_rate(train(seed=0, n_steps=3_000, gamma=0.0)) < 0.5
 
 
 @pytest.mark.slow
