@@ -25,6 +25,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "sampled": {"value_target": "sampled"},
     "best": {"value_target": "best", "n_action_samples": 16},
     "improvement": {"n_action_samples": 16},
+    "policy_delay_2": {"policy_delay": 2},
     "lr_3e-4": {"learning_rate": 3e-4},
     "big_value": {"policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [256, 256], "pn": [64, 64]}}},
     "paper": {"gamma": 0.9, "target_policy_noise": 0.0, "policy_kwargs": {"n_values": 1}},

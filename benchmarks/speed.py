@@ -29,15 +29,21 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 from sb3_rfpg import RFPG
 
-ALGOS: dict[str, type[OffPolicyAlgorithm]] = {"RFPG": RFPG, "DDPG": DDPG, "TD3": TD3, "SAC": SAC}
+NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))}
+# Each entry: the algorithm and its keyword arguments on top of the shared ones
+ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
+    "RFPG": (RFPG, {}),
+    "RFPG (policy_delay=2)": (RFPG, {"policy_delay": 2}),
+    "DDPG": (DDPG, NOISE),
+    "TD3": (TD3, NOISE),
+    "SAC": (SAC, {}),
+}
 BATCH_SIZE = 256
 
 
 def make_model(name: str, env_id: str, learning_starts: int, seed: int) -> OffPolicyAlgorithm:
-    kwargs = {}
-    if name in ("DDPG", "TD3"):
-        kwargs["action_noise"] = NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))
-    return ALGOS[name](
+    algorithm, kwargs = ALGOS[name]
+    return algorithm(
         "MlpPolicy",
         gym.make(env_id, start="random"),
         learning_starts=learning_starts,

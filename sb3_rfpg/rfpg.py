@@ -62,6 +62,9 @@ class RFPG(OffPolicyAlgorithm):
         policy-improvement term of the actor loss (and in the ``"best"`` value target); 0 (default) disables the
         term: the actor loss is eq. 4 alone
     :param improvement_coef: weight of the policy-improvement term
+    :param policy_delay: the action network and both targets are updated once every ``policy_delay`` gradient
+        steps, P and G at every step (TD3's delayed policy updates); 1 (default) updates all at every step,
+        as Algorithm 1 does
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -108,6 +111,7 @@ class RFPG(OffPolicyAlgorithm):
         target_noise_clip: float = 0.5,
         n_action_samples: int = 0,
         improvement_coef: float = 1.0,
+        policy_delay: int = 1,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -128,6 +132,8 @@ class RFPG(OffPolicyAlgorithm):
             )
         if value_target not in VALUE_TARGETS:
             raise ValueError(f"value_target must be one of {VALUE_TARGETS}, got {value_target!r}")
+        if policy_delay < 1:
+            raise ValueError(f"policy_delay must be a positive number of gradient steps, got {policy_delay}")
         if value_target == "best" and n_action_samples < 1:
             raise ValueError("value_target='best' compares sampled actions: set n_action_samples >= 1")
         super().__init__(
@@ -161,6 +167,7 @@ class RFPG(OffPolicyAlgorithm):
         self.target_noise_clip = target_noise_clip
         self.n_action_samples = n_action_samples
         self.improvement_coef = improvement_coef
+        self.policy_delay = policy_delay
 
         if _init_setup_model:
             self._setup_model()
@@ -297,31 +304,34 @@ class RFPG(OffPolicyAlgorithm):
             value_loss.backward()
             self.value_net.optimizer.step()
 
-            # Optimize the action network A, line 10, eq. 4: -G(P(s, A(s))); the gradient flows through P and G,
-            # but only A's parameters receive it
-            actions = self.actor(observations)
-            action_values = self.value_net(self.predictor(observations, actions)).min(dim=1, keepdim=True).values
-            actor_loss = -action_values.mean()
-            if self.n_action_samples > 0:
-                # Policy improvement: pull A(s) towards a sampled action that G(P(s, .)) rates higher
-                with th.no_grad():
-                    improvement_actions, improvement_values = self._best_sampled_actions(observations, self.value_net)
-                better = (improvement_values > action_values.detach()).float()
-                improvement_loss = (better * (actions - improvement_actions) ** 2).sum(dim=1, keepdim=True).mean()
-                actor_loss = actor_loss + self.improvement_coef * improvement_loss
-            actor_losses.append(actor_loss.item())
-            self.actor.optimizer.zero_grad()
-            actor_loss.backward(inputs=list(self.actor.parameters()))
-            self.actor.optimizer.step()
+            # Delayed policy updates (policy_delay=1: every step, as in Algorithm 1)
+            if self._n_updates % self.policy_delay == 0:
+                # Optimize the action network A, line 10, eq. 4: -G(P(s, A(s))); the gradient flows through P and G,
+                # but only A's parameters receive it
+                actions = self.actor(observations)
+                action_values = self.value_net(self.predictor(observations, actions)).min(dim=1, keepdim=True).values
+                actor_loss = -action_values.mean()
+                if self.n_action_samples > 0:
+                    # Policy improvement: pull A(s) towards a sampled action that G(P(s, .)) rates higher
+                    with th.no_grad():
+                        improvement_actions, improvement_values = self._best_sampled_actions(observations, self.value_net)
+                    better = (improvement_values > action_values.detach()).float()
+                    improvement_loss = (better * (actions - improvement_actions) ** 2).sum(dim=1, keepdim=True).mean()
+                    actor_loss = actor_loss + self.improvement_coef * improvement_loss
+                actor_losses.append(actor_loss.item())
+                self.actor.optimizer.zero_grad()
+                actor_loss.backward(inputs=list(self.actor.parameters()))
+                self.actor.optimizer.step()
 
-            # Line 12: soft update of G-target and A-target
-            polyak_update(self.value_net.parameters(), self.value_net_target.parameters(), self.tau)
-            polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+                # Line 12: soft update of G-target and A-target
+                polyak_update(self.value_net.parameters(), self.value_net_target.parameters(), self.tau)
+                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/prediction_loss", np.mean(prediction_losses))
         self.logger.record("train/value_loss", np.mean(value_losses))
-        self.logger.record("train/actor_loss", np.mean(actor_losses))
+        if len(actor_losses) > 0:
+            self.logger.record("train/actor_loss", np.mean(actor_losses))
 
     def learn(
         self: SelfRFPG,

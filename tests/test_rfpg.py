@@ -323,6 +323,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     target_noise_clip=0.3,
     n_action_samples=4,
     improvement_coef=0.5,
+    policy_delay=2,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -534,6 +535,7 @@ def test_missing_state_quantity_fails_at_first_step(make_env):
         (dict(value_target="bootstrapped"), "value_target"),
         (dict(replay_buffer_class=ReplayBuffer), "StateQuantityReplayBuffer"),
         (dict(value_target="best", n_action_samples=0), "n_action_samples"),
+        (dict(policy_delay=0), "policy_delay"),
     ],
 )
 def test_invalid_arguments(kwargs, match):
