@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 SUITE ?= quick
 JOBS ?= 2
 
-.PHONY: test test-all lint format type bench demo clean
+.PHONY: test test-all lint format type bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -37,9 +37,6 @@ type: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(BIN)/python -m benchmarks.suite --suite $(SUITE) --jobs $(JOBS)
-
-demo: $(VENV)/.installed
-	$(BIN)/python -m benchmarks.demo
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .mypy_cache
