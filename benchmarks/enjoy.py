@@ -14,23 +14,17 @@ from collections.abc import Sequence
 
 from rl_zoo3.enjoy import enjoy
 
-from benchmarks.zoo import register_rfpg
+from benchmarks.zoo import run_with_argv
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     """
     :param argv: the command line arguments, without the program name; ``None`` reads ``sys.argv``
     """
-    register_rfpg()
     args = list(sys.argv[1:] if argv is None else argv)
     if "--env-kwargs" not in args:
         args += ["--env-kwargs", "start:'fixed'"]
-    saved_argv = sys.argv
-    sys.argv = [saved_argv[0], *args]
-    try:
-        enjoy()
-    finally:
-        sys.argv = saved_argv
+    run_with_argv(enjoy, args)
 
 
 if __name__ == "__main__":

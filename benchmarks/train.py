@@ -14,28 +14,18 @@ learning_rate, batch_size, tau, exploration_rate and net_arch (``benchmarks.zoo.
 workers share a study through ``--storage path.log`` (an Optuna journal file) and ``--study-name``.
 """
 
-import sys
 from collections.abc import Sequence
 
 from rl_zoo3.train import train
 
-from benchmarks.zoo import register_rfpg
+from benchmarks.zoo import run_with_argv
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     """
     :param argv: the command line arguments, without the program name; ``None`` reads ``sys.argv``
     """
-    register_rfpg()
-    if argv is None:
-        train()
-        return
-    saved_argv = sys.argv
-    sys.argv = [saved_argv[0], *argv]
-    try:
-        train()
-    finally:
-        sys.argv = saved_argv
+    run_with_argv(train, argv)
 
 
 if __name__ == "__main__":

@@ -4,6 +4,8 @@
 every zoo flag works with ``--algo rfpg``. Importing this module also registers the lake environments.
 """
 
+import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -58,3 +60,20 @@ def register_rfpg() -> None:
     HYPERPARAMS_SAMPLER["rfpg"] = sample_rfpg_params
     # Converts a stored trial's parameters back to keyword arguments (``--trial-id``)
     HYPERPARAMS_CONVERTER["rfpg"] = convert_offpolicy_params
+
+
+def run_with_argv(entry_point: Callable[[], Any], argv: Sequence[str] | None) -> None:
+    """
+    Register RFPG, then call a zoo entry point that parses ``sys.argv``, with ``argv`` in its place.
+
+    :param entry_point: ``rl_zoo3.train.train`` or ``rl_zoo3.enjoy.enjoy``
+    :param argv: the command line arguments, without the program name; ``None`` keeps ``sys.argv``
+    """
+    register_rfpg()
+    saved_argv = sys.argv
+    if argv is not None:
+        sys.argv = [saved_argv[0], *argv]
+    try:
+        entry_point()
+    finally:
+        sys.argv = saved_argv
