@@ -1,3 +1,4 @@
+import itertools
 from typing import Any
 
 import numpy as np
@@ -109,9 +110,10 @@ class ValueNet(BaseModel):
         )
         self.n_values = n_values
         layers: list[nn.Module] = []
-        for in_features, out_features in zip([features_dim, *net_arch], net_arch, strict=False):
+        sizes = [features_dim, *net_arch]
+        for in_features, out_features in itertools.pairwise(sizes):
             layers += [EnsembleLinear(n_values, in_features, out_features), activation_fn()]
-        layers.append(EnsembleLinear(n_values, ([features_dim, *net_arch])[-1], 1))
+        layers.append(EnsembleLinear(n_values, sizes[-1], 1))
         self.value_networks = nn.Sequential(*layers)
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
