@@ -18,21 +18,31 @@ import numpy as np
 
 RESULTS = Path(__file__).parent / "results" / "ablation"
 
+# The defaults before version 0.2 (policy_delay=1, for-loop Adam), with which the rows that pin them were measured
+ALGORITHM_1 = {"policy_delay": 1, "policy_kwargs": {"optimizer_kwargs": {}}}
 # Each variant: RFPG keyword arguments on top of the defaults
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
-    "separate_special_loss": {},
-    "sampled": {"value_target": "sampled"},
+    # Every network updated at every gradient step, as Algorithm 1 does
+    "algorithm_1": ALGORITHM_1,
+    "separate_special_loss": ALGORITHM_1,
+    "sampled": {"value_target": "sampled", **ALGORITHM_1},
     "best": {"value_target": "best", "n_action_samples": 16},
-    "improvement": {"n_action_samples": 16},
-    "policy_delay_2": {"policy_delay": 2},
+    "improvement": {"n_action_samples": 16, **ALGORITHM_1},
+    "policy_delay_2": {"policy_delay": 2, "policy_kwargs": {"optimizer_kwargs": {}}},
     "lr_3e-4": {"learning_rate": 3e-4},
     "big_value": {"policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [256, 256], "pn": [64, 64]}}},
-    "paper": {"gamma": 0.9, "target_policy_noise": 0.0, "policy_kwargs": {"n_values": 1}},
+    "paper": {
+        "gamma": 0.9,
+        "target_policy_noise": 0.0,
+        "policy_delay": 1,
+        "policy_kwargs": {"n_values": 1, "optimizer_kwargs": {}},
+    },
     "one_value_head": {"policy_kwargs": {"n_values": 1}},
     "no_smoothing": {"target_policy_noise": 0.0},
     "gamma_0.9": {"gamma": 0.9},
     "gamma_0.97": {"gamma": 0.97},
+    "gamma_0.98": {"gamma": 0.98},
     "gamma_0.99": {"gamma": 0.99},
     "eps_0.3": {"exploration_rate": 0.3},
     "eps_0.0": {"exploration_rate": 0.0},
@@ -93,19 +103,21 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
     model = algorithm("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **VARIANTS[variant])
     start = time.perf_counter()
     model.learn(steps, callback=Evaluate())
-    return {"variant": variant, "seed": seed, "curve": curve, "seconds": time.perf_counter() - start}
+    return {"variant": variant, "env_id": env_id, "seed": seed, "curve": curve, "seconds": time.perf_counter() - start}
 
 
 def summarise(results_dir: Path) -> str:
+    paths = sorted(results_dir.glob("*.json"))
+    env_ids = sorted({run.get("env_id", "ContinuousFrozenLake-v0") for path in paths for run in json.loads(path.read_text())})
     lines = [
-        "# RFPG variants on the 4x4 lake",
+        f"# RFPG variants on {', '.join(env_ids)}",
         "",
         "Written by `python -m benchmarks.ablation`. Success from the fixed start, deterministic policy, 10 % slip.",
         "",
         "| variant | kwargs | steps | final success per seed (%) | seeds >= 90 % | mean (%) | s per run |",
         "|---|---|---|---|---|---|---|",
     ]
-    for path in sorted(results_dir.glob("*.json")):
+    for path in paths:
         runs = json.loads(path.read_text())
         finals = [run["curve"][-1][1] * 100 for run in runs]
         steps = runs[0]["curve"][-1][0]

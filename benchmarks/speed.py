@@ -33,8 +33,12 @@ NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
-    "RFPG (policy_delay=2)": (RFPG, {"policy_delay": 2}),
+    # RFPG's defaults, one by one: the actor and the targets updated at every step, and the for-loop Adam
+    "RFPG (policy_delay=1)": (RFPG, {"policy_delay": 1}),
+    "RFPG (unfused Adam)": (RFPG, {"policy_kwargs": {"optimizer_kwargs": {}}}),
     "DDPG": (DDPG, NOISE),
+    # What the fused Adam, RFPG's default, would do for DDPG: not stock, shown for a fair reading of the ratio
+    "DDPG (fused Adam)": (DDPG, {**NOISE, "policy_kwargs": {"optimizer_kwargs": {"fused": True}}}),
     "TD3": (TD3, NOISE),
     "SAC": (SAC, {}),
 }
@@ -43,6 +47,8 @@ BATCH_SIZE = 256
 
 def make_model(name: str, env_id: str, learning_starts: int, seed: int) -> OffPolicyAlgorithm:
     algorithm, kwargs = ALGOS[name]
+    kwargs = dict(kwargs)
+    policy_kwargs = {"net_arch": [64, 64], **kwargs.pop("policy_kwargs", {})}
     return algorithm(
         "MlpPolicy",
         gym.make(env_id, start="random"),
@@ -50,7 +56,7 @@ def make_model(name: str, env_id: str, learning_starts: int, seed: int) -> OffPo
         batch_size=BATCH_SIZE,
         train_freq=1,
         gradient_steps=1,
-        policy_kwargs={"net_arch": [64, 64]},
+        policy_kwargs=policy_kwargs,
         seed=seed,
         device="cpu",
         **kwargs,
@@ -130,7 +136,7 @@ def main(argv: list[str] | None = None) -> None:
         f"({platform.machine()}), load average {load_before:.1f} before and {load_after:.1f} after; torch {th.__version__}.",
         "",
         "An env step is one step of `learn()`: an action, the env step and one gradient step. A gradient step is one "
-        "step of `train()` alone (TD3 updates its actor every second one, as its `policy_delay=2` says). "
+        "step of `train()` alone (TD3 and RFPG update their actor every second one, as their `policy_delay=2` says). "
         "The ratios are RFPG's time over the other algorithm's: 2.0 means RFPG takes twice as long.",
         "",
         *speed_table(timings),

@@ -199,6 +199,7 @@ class RFPGPolicy(BasePolicy):
     :param normalize_images: Whether to normalize images or not, dividing by 255.0 (True by default)
     :param optimizer_class: The optimizer to use, ``th.optim.Adam`` by default
     :param optimizer_kwargs: Additional keyword arguments, excluding the learning rate, to pass to the optimizer
+        (by default ``fused=True`` for Adam)
     :param n_values: Number of value heads in G; the value target takes their minimum
     :param observation_bounds: ``(low, high)`` of the observations the networks see, when they differ from the
         observation space's bounds (RFPG sets it to ``(-clip_obs, clip_obs)`` under ``VecNormalize``)
@@ -226,6 +227,12 @@ class RFPGPolicy(BasePolicy):
         observation_bounds: tuple[float, float] | None = None,
     ):
         check_box_observation_space(observation_space)
+        if optimizer_kwargs is None:
+            optimizer_kwargs = {}
+            # The fused Adam kernel steps all of a network's parameters at once: with small networks the optimizer
+            # step dominates a gradient step, and this makes it about 15 % faster (docs/algorithm.md)
+            if optimizer_class == th.optim.Adam:
+                optimizer_kwargs["fused"] = True
         super().__init__(
             observation_space,
             action_space,

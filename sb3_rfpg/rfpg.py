@@ -63,8 +63,8 @@ class RFPG(OffPolicyAlgorithm):
         term: the actor loss is eq. 4 alone
     :param improvement_coef: weight of the policy-improvement term
     :param policy_delay: the action network and both targets are updated once every ``policy_delay`` gradient
-        steps, P and G at every step (TD3's delayed policy updates); 1 (default) updates all at every step,
-        as Algorithm 1 does
+        steps, P and G at every step (TD3's delayed policy updates); 1 updates all at every step, as Algorithm 1
+        does. The default 2 learns as well (docs/algorithm.md) and costs a quarter less per step
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -111,7 +111,7 @@ class RFPG(OffPolicyAlgorithm):
         target_noise_clip: float = 0.5,
         n_action_samples: int = 0,
         improvement_coef: float = 1.0,
-        policy_delay: int = 1,
+        policy_delay: int = 2,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,

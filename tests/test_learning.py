@@ -1,6 +1,7 @@
 """Learning checks: RFPG must actually solve the 4x4 lake, with no reward.
 
-``test_learns_the_lake`` is CI-sized (5,000 steps, under a minute on one core): it fails if learning is broken.
+``test_learns_the_lake`` is CI-sized (7,500 steps, about 30 s on one core): it fails if learning is broken.
+With the defaults, seed 0 is at 94 % after 7,500 steps (`benchmarks/results/ablation/default.json`).
 The slow test runs the benchmark protocol on two more seeds.
 """
 
@@ -30,7 +31,7 @@ def train(seed: int, n_steps: int, **kwargs) -> RFPG:
 
 
 def test_learns_the_lake():
-    assert success_rate(train(seed=0, n_steps=5_000)) >= 0.8
+    assert success_rate(train(seed=0, n_steps=7_500)) >= 0.8
 
 
 def test_broken_value_propagation_does_not_learn():

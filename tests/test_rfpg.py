@@ -323,7 +323,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     target_noise_clip=0.3,
     n_action_samples=4,
     improvement_coef=0.5,
-    policy_delay=2,
+    policy_delay=3,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -749,3 +749,17 @@ def test_perfect_predictor_reproduces_next_observation(vec_normalize):
     with th.no_grad():
         predicted = predictor(data.observations, data.actions)
     th.testing.assert_close(predicted, data.next_observations)
+
+
+def test_fused_adam_by_default(tmp_path):
+    model = make_model(seed=0)
+    optimizers = [model.actor.optimizer, model.value_net.optimizer, model.predictor.optimizer]
+    assert all(isinstance(optimizer, th.optim.Adam) and optimizer.defaults["fused"] for optimizer in optimizers)
+    model.learn(100)
+    model.save(tmp_path / "rfpg.zip")
+    assert RFPG.load(tmp_path / "rfpg.zip").value_net.optimizer.param_groups[0]["fused"]
+    # The user's optimizer_kwargs are used as given, and another optimizer gets no Adam-only argument
+    model = make_model(seed=0, policy_kwargs=dict(optimizer_kwargs=dict(eps=1e-5)))
+    assert not model.actor.optimizer.defaults["fused"] and model.actor.optimizer.defaults["eps"] == 1e-5
+    model = make_model(seed=0, policy_kwargs=dict(optimizer_class=th.optim.SGD))
+    assert "fused" not in model.policy.optimizer_kwargs
