@@ -39,13 +39,30 @@ SUCCESS_THRESHOLD = 0.9
 BOOTSTRAP_REPS = 2000
 
 
+MOUNTAIN_CAR, LUNAR_LANDER, CARTPOLE = (
+    "RewardFreeMountainCarContinuous-v0",
+    "RewardFreeLunarLanderContinuous-v3",
+    "RewardFreeCartPoleContinuous-v1",
+)
+LAKES = (LAKE4, LAKE8)
+# Envs with failure states and no targets: an episode that lasts until the time limit is a success
+SURVIVAL_ENVS = (CARTPOLE,)
+# Evaluate the lakes from the fixed start with the sparse reward r = w (the env's defaults), whatever the training env
+EVAL_ENV_KWARGS = {LAKE4: ["start:'fixed'"], LAKE8: ["start:'fixed'"]}
+
+
 @dataclass(frozen=True)
 class Algorithm:
-    """An entry of the benchmark: a zoo algorithm with one config file."""
+    """
+    An entry of the benchmark: a zoo algorithm with one config file.
+
+    :param params: ``-params`` overrides of this entry on top of its config (zoo syntax: Python expressions)
+    """
 
     label: str
     algo: str
     conf: str
+    params: dict[str, str] = field(default_factory=dict)
 
 
 ALGORITHMS = {
@@ -54,6 +71,18 @@ ALGORITHMS = {
     "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
     "td3": Algorithm("TD3 (r = w)", "td3", "td3.yml"),
     "sac": Algorithm("SAC (r = w)", "sac", "sac.yml"),
+    # Claim (2) of §3.2: more reward designs for DDPG, eq. 1 with weaker weights and another norm
+    "ddpg_shaped_weak": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n)", "ddpg", "ddpg_shaped_weak.yml"),
+    "ddpg_shaped_l1": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n, L1)", "ddpg", "ddpg_shaped_l1.yml"),
+    # Claim (3) of §3.2: small experience pools (the configs' own buffer_size is 1e6, more than any run's steps)
+    **{
+        f"{key}_buffer_{size}": Algorithm(f"{label}, buffer {size}", key, f"{key}.yml", {"buffer_size": str(size)})
+        for key, label in (("rfpg", "RFPG"), ("ddpg", "DDPG (r = w)"))
+        for size in (1000, 5000)
+    },
+    # Gymnasium's own tasks, reward-free (envs/reward_free.py): the baselines train on the env's reward
+    "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg.yml"),
+    "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou.yml"),
 }
 
 
@@ -89,6 +118,34 @@ SUITES = {
         n_evaluations=20,
         eval_episodes=50,
     ),
+    # Claim (2) of §3.2: RFPG, which has no reward, against DDPG under four reward designs
+    "rewards": Suite(
+        ("rfpg", "ddpg", "ddpg_shaped", "ddpg_shaped_weak", "ddpg_shaped_l1"),
+        (LAKE4,),
+        (0, 1, 2),
+        {LAKE4: 20_000},
+        n_evaluations=10,
+        eval_episodes=50,
+    ),
+    # Claim (3) of §3.2: experience pools of 1000 and 5000 transitions, and one that keeps every step
+    "buffers": Suite(
+        ("rfpg_buffer_1000", "rfpg_buffer_5000", "rfpg", "ddpg_buffer_1000", "ddpg_buffer_5000", "ddpg"),
+        (LAKE4,),
+        (0, 1, 2),
+        {LAKE4: 20_000},
+        n_evaluations=10,
+        eval_episodes=50,
+    ),
+    # Reward-free on Gymnasium's own tasks: RFPG reads only w, the baselines the env's reward
+    "gym": Suite(
+        ("rfpg", "ddpg_env", "ddpg_ou"),
+        (MOUNTAIN_CAR, CARTPOLE),
+        (0, 1, 2),
+        {MOUNTAIN_CAR: 50_000, CARTPOLE: 20_000},
+        n_evaluations=10,
+        eval_episodes=10,
+    ),
+    "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(
         ("rfpg", "ddpg"),
@@ -143,9 +200,6 @@ class Run:
             str(self.eval_freq),
             "--eval-episodes",
             str(self.eval_episodes),
-            # Evaluate from the fixed start with the sparse reward (the env's defaults), whatever the training env
-            "--eval-env-kwargs",
-            "start:'fixed'",
             "--num-threads",
             "1",
             "--device",
@@ -153,6 +207,8 @@ class Run:
             "-f",
             str(self.folder(output)),
         ]
+        if self.env_id in EVAL_ENV_KWARGS:
+            command += ["--eval-env-kwargs", *EVAL_ENV_KWARGS[self.env_id]]
         if self.hyperparams:
             command += ["-params", *(f"{key}:{value}" for key, value in self.hyperparams.items())]
         return command
@@ -178,7 +234,7 @@ def plan(suite: Suite, n_timesteps: int | None = None, seeds: tuple[int, ...] | 
                         steps,
                         max(steps // suite.n_evaluations, 1),
                         suite.eval_episodes,
-                        dict(suite.hyperparams),
+                        {**suite.hyperparams, **ALGORITHMS[key].params},
                         config_hash(ALGORITHMS[key].conf, env_id),
                     )
                 )
@@ -298,12 +354,22 @@ def execute(runs: list[Run], output: Path, jobs: int, progress_interval: float =
 
 
 def load_evaluations(run: Run, output: Path) -> dict[str, np.ndarray]:
-    """Per evaluation: timesteps, success rate, mean and std return (the eval env's sparse reward r = w), mean length."""
+    """
+    Per evaluation: timesteps, success rate, mean and std return (on the lakes the eval env's sparse reward r = w),
+    mean length. The success of an env in ``SURVIVAL_ENVS`` is lasting until the time limit.
+    """
     folder = zoo_folder(run, output)
     assert folder is not None
     with np.load(folder / "evaluations.npz") as data:
         results, lengths = data["results"], data["ep_lengths"]
-        successes = data["successes"].mean(axis=1) if "successes" in data else np.full(len(results), np.nan)
+        if run.env_id in SURVIVAL_ENVS:
+            import gymnasium as gym
+
+            import sb3_rfpg_envs  # noqa: F401  (registers the env ids)
+
+            successes = (lengths >= gym.spec(run.env_id).max_episode_steps).mean(axis=1)
+        else:
+            successes = data["successes"].mean(axis=1) if "successes" in data else np.full(len(results), np.nan)
         return {
             "timesteps": data["timesteps"],
             "success_rate": successes,
@@ -385,8 +451,14 @@ def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.n
     return rows
 
 
-def plot_learning_curves(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], path: Path) -> None:
-    """Success rate and average return against env steps: the mean over seeds and its 95 % t-interval."""
+def plot_learning_curves(
+    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], path: Path, lakes: bool = True
+) -> None:
+    """
+    Success rate and average return against env steps: the mean over seeds and its 95 % t-interval.
+
+    :param lakes: every env is a lake: label the axes with the fixed start and r = w
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -409,10 +481,11 @@ def plot_learning_curves(results: dict[tuple[str, str], list[tuple[Run, dict[str
                 )
     for column, env_id in enumerate(env_ids):
         axes[0, column].set_title(env_id)
-        axes[0, column].set_ylabel("success rate from the fixed start (%)")
+        axes[0, column].set_ylabel("success rate from the fixed start (%)" if lakes else "success rate (%)")
         axes[0, column].set_ylim(-2, 102)
-        axes[1, column].set_ylabel("average return (r = w)")
-        axes[1, column].set_ylim(-1.05, 1.05)
+        axes[1, column].set_ylabel("average return (r = w)" if lakes else "average return (the env's reward)")
+        if lakes:
+            axes[1, column].set_ylim(-1.05, 1.05)
         axes[1, column].set_xlabel("env steps")
         for row in range(2):
             axes[row, column].grid(alpha=0.3)
@@ -468,7 +541,7 @@ def value_and_prediction_error(model, env, resolution: int = 20, n_directions: i
 
 
 def plot_value_maps(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path, path: Path) -> bool:
-    """RFPG's G over each lake and its prediction network's error, for the first seed. False when RFPG is absent."""
+    """RFPG's G over each lake and its prediction network's error, for the first seed. False without RFPG on a lake."""
     import gymnasium as gym
     import matplotlib
 
@@ -477,7 +550,7 @@ def plot_value_maps(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.
 
     from sb3_rfpg import RFPG
 
-    maps = [(env_id, runs[0][0]) for (key, env_id), runs in results.items() if key == "rfpg"]
+    maps = [(env_id, runs[0][0]) for (key, env_id), runs in results.items() if key == "rfpg" and env_id in LAKES]
     if not maps:
         return False
     figure, axes = plt.subplots(len(maps), 2, figsize=(11, 5 * len(maps)), squeeze=False)
@@ -519,6 +592,7 @@ def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: i
         results.setdefault((run.key, run.env_id), []).append((run, evaluation))
 
     example = runs[0]
+    lakes = all(run.env_id in LAKES for run in runs)
     lines = [
         f"# Benchmark suite `{suite_name}`",
         "",
@@ -528,19 +602,33 @@ def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: i
         f"Stable-Baselines3 {stable_baselines3.__version__}, RL Zoo {rl_zoo3.__version__}, Gymnasium {gymnasium.__version__}, "
         f"torch {th.__version__}).",
         "",
-        "Every algorithm trains from random starts (`env_kwargs: {start: random}`, configs in `benchmarks/hyperparams/`) "
-        f"and is evaluated every n_timesteps / {suite.n_evaluations} steps by the zoo's `EvalCallback`: "
-        f"{example.eval_episodes} episodes of the deterministic policy from the fixed start, 10 % slip, sparse reward r = w "
-        "(also for the shaped DDPG).",
+        *(
+            [
+                "Every algorithm trains from random starts (`env_kwargs: {start: random}`, configs in "
+                f"`benchmarks/hyperparams/`) and is evaluated every n_timesteps / {suite.n_evaluations} steps by the zoo's "
+                f"`EvalCallback`: {example.eval_episodes} episodes of the deterministic policy from the fixed start, "
+                "10 % slip, sparse reward r = w (also for the shaped DDPG).",
+            ]
+            if lakes
+            else [
+                "RFPG reads only the state quantity w of `StateQuantityWrapper` (`envs/reward_free.py`); the other "
+                "algorithms train on the env's own reward (configs in `benchmarks/hyperparams/`). Each is evaluated every "
+                f"n_timesteps / {suite.n_evaluations} steps by the zoo's `EvalCallback`: {example.eval_episodes} episodes "
+                "of the deterministic policy; success is w = 1 at the end of an episode, or for an env without targets "
+                "(CartPole) reaching the time limit.",
+            ]
+        ),
         "",
         "- **success**: the last evaluation's success rate, mean ± std over seeds; **IQM**: its interquartile mean over "
         f"seeds with a 95 % stratified bootstrap CI (rliable, {BOOTSTRAP_REPS} resamples).",
-        "- **return**: the last evaluation's mean episode return with r = w (+1 goal, -1 hole, 0 time limit), mean ± std.",
+        "- **return**: the last evaluation's mean episode return "
+        + ("with r = w (+1 goal, -1 hole, 0 time limit), mean ± std." if lakes else "with the env's own reward, mean ± std."),
         f"- **steps to {100 * SUCCESS_THRESHOLD:.0f} %**: the first evaluation with a success rate of at least "
         f"{100 * SUCCESS_THRESHOLD:.0f} %, mean over the seeds that reached it.",
         "- **s / 1000 steps**: training wall time per 1000 env steps from the Monitor log, evaluations included.",
         "",
-        f"| algo | env_id | n_timesteps | seeds | success (%) | IQM success (%) [95 % CI] | return (r = w) "
+        "| algo | env_id | n_timesteps | seeds | success (%) | IQM success (%) [95 % CI] "
+        f"| return{' (r = w)' if lakes else ''} "
         f"| steps to {100 * SUCCESS_THRESHOLD:.0f} % | s / 1000 steps |",
         "|---|---|---|---|---|---|---|---|---|",
         *summary_rows(results, output),
@@ -549,14 +637,14 @@ def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: i
     if len(env_ids) > 1:
         lines += [
             "",
-            "## IQM of the final success over all lakes and seeds",
+            f"## IQM of the final success over all {'lakes' if lakes else 'envs'} and seeds",
             "",
             "| algo | envs | seeds | IQM success (%) [95 % CI] |",
             "|---|---|---|---|",
             *aggregate_rows(results, env_ids),
         ]
     if results:
-        plot_learning_curves(results, output / "learning_curves.png")
+        plot_learning_curves(results, output / "learning_curves.png", lakes)
         figures = ["![learning curves](learning_curves.png)"]
         if plot_value_maps(results, output, output / "value_map.png"):
             figures.append("![RFPG value and prediction error](value_map.png)")

@@ -26,3 +26,26 @@ register(
     max_episode_steps=200,
     reward_threshold=0.9,
 )
+
+# Gymnasium's own tasks made reward-free by StateQuantityWrapper (envs/reward_free.py): the same dynamics, time
+# limits and reward thresholds as the originals, and the original reward passes through for the baselines.
+register(
+    id="RewardFreeMountainCarContinuous-v0",
+    entry_point="sb3_rfpg_envs.reward_free:make_mountain_car",
+    max_episode_steps=999,
+    reward_threshold=90.0,
+)
+
+register(
+    id="RewardFreeLunarLanderContinuous-v3",
+    entry_point="sb3_rfpg_envs.reward_free:make_lunar_lander",
+    max_episode_steps=1000,
+    reward_threshold=200.0,
+)
+
+register(
+    id="RewardFreeCartPoleContinuous-v1",
+    entry_point="sb3_rfpg_envs.reward_free:make_cartpole",
+    max_episode_steps=500,
+    reward_threshold=475.0,
+)

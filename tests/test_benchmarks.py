@@ -23,7 +23,7 @@ matplotlib.use("Agg")
 ROOT = Path(__file__).parent.parent
 LAKE = "ContinuousFrozenLake-v0"
 ENV_IDS = [LAKE, "ContinuousFrozenLake8x8-v0"]
-CONFIGS = ["rfpg", "ddpg", "ddpg_shaped", "td3", "sac"]
+CONFIGS = sorted(path.stem for path in HYPERPARAMS.glob("*.yml"))
 ENVIRON = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 
 
@@ -39,21 +39,36 @@ def train_args(algo: str, log_folder: Path, n_timesteps: int = 300, seed: int = 
 @pytest.mark.parametrize("config", CONFIGS)
 def test_hyperparams_files(config):
     hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
-    assert sorted(hyperparams) == sorted(ENV_IDS)
-    for entry in hyperparams.values():
+    lakes = [env_id for env_id in hyperparams if env_id in suite.LAKES]
+    assert lakes == ([LAKE] if config in ("ddpg_shaped_weak", "ddpg_shaped_l1") else [] if config == "ddpg_ou" else ENV_IDS)
+    for env_id, entry in hyperparams.items():
+        # The protocol every algorithm of the benchmark shares
         assert entry["policy"] == "MlpPolicy"
         assert eval(entry["policy_kwargs"]) == {"net_arch": [64, 64]}
         assert entry["batch_size"] == 256
-        assert entry["learning_starts"] == 1000
-        assert entry["env_kwargs"]["start"] == "random"
-        assert entry["env_kwargs"].get("reward", "sparse") == ("shaped" if config == "ddpg_shaped" else "sparse")
         if config.startswith(("ddpg", "td3")):
-            assert (entry["noise_type"], entry["noise_std"]) == ("normal", 0.1)
+            noise = ("ornstein-uhlenbeck", 0.5) if config == "ddpg_ou" else ("normal", 0.1)
+            assert (entry["noise_type"], entry["noise_std"]) == noise
         if config == "rfpg":
-            # Everything else is RFPG's own default, which is being tuned
-            assert set(entry) <= {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs"}
-    assert hyperparams[ENV_IDS[0]]["n_timesteps"] == 20_000
-    assert hyperparams[ENV_IDS[1]]["n_timesteps"] == 40_000
+            # Everything else is RFPG's own default; gamma is the one key tuned per env
+            assert set(entry) <= {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs", "gamma"}
+        if env_id in suite.LAKES:
+            assert entry["learning_starts"] == 1000
+            assert entry["n_timesteps"] == {LAKE: 20_000, ENV_IDS[1]: 40_000}[env_id]
+            assert entry["env_kwargs"]["start"] == "random"
+            assert entry["env_kwargs"].get("reward", "sparse") == ("shaped" if config.startswith("ddpg_shaped") else "sparse")
+        else:
+            assert env_id.startswith("RewardFree") and "env_kwargs" not in entry
+
+
+@pytest.mark.parametrize("name", sorted(suite.SUITES))
+def test_every_suite_has_its_configs(name):
+    # plan() reads the config entry of every run
+    runs = suite.plan(suite.SUITES[name])
+    assert len(runs) == len({(run.key, run.env_id, run.seed) for run in runs})
+    for run in runs:
+        assert run.hyperparams == {**suite.SUITES[name].hyperparams, **run.algorithm.params}
+        assert ("--eval-env-kwargs" in run.command(ROOT)) == (run.env_id in suite.LAKES)
 
 
 def test_rfpg_sampler():

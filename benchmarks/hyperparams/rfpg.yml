@@ -20,3 +20,26 @@ ContinuousFrozenLake8x8-v0:
   policy_kwargs: "dict(net_arch=[64, 64])"
   env_kwargs:
     start: random
+
+# Gymnasium's own tasks made reward-free (envs/reward_free.py): RFPG's defaults with the suite's networks and batch size
+RewardFreeMountainCarContinuous-v0:
+  n_timesteps: 50000
+  policy: 'MlpPolicy'
+  batch_size: 256
+  learning_starts: 1000
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+RewardFreeCartPoleContinuous-v1:
+  n_timesteps: 20000
+  policy: 'MlpPolicy'
+  batch_size: 256
+  learning_starts: 1000
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+# learning_starts as the zoo's DDPG and TD3 on LunarLanderContinuous-v3
+RewardFreeLunarLanderContinuous-v3:
+  n_timesteps: 100000
+  policy: 'MlpPolicy'
+  batch_size: 256
+  learning_starts: 10000
+  policy_kwargs: "dict(net_arch=[64, 64])"
