@@ -44,8 +44,8 @@ class LandingOutcome(gym.Wrapper):
     """
 
     def _outcome(self, obs: np.ndarray) -> dict[str, bool]:
-        lander = self.unwrapped
-        return {"crashed": bool(lander.game_over or abs(obs[0]) >= 1.0), "at_rest": not lander.lander.awake}
+        env: Any = self.unwrapped  # gymnasium.envs.box2d.lunar_lander.LunarLander
+        return {"crashed": bool(env.game_over or abs(obs[0]) >= 1.0), "at_rest": not env.lander.awake}
 
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)
