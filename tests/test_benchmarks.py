@@ -51,7 +51,8 @@ def test_hyperparams_files(config):
             assert (entry["noise_type"], entry["noise_std"]) == noise
         if config == "rfpg":
             # Everything else is RFPG's own default; gamma is the one key tuned per env
-            assert set(entry) <= {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs", "gamma"}
+            protocol = {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs"}
+            assert set(entry) <= protocol | {"gamma"}
         if env_id in suite.LAKES:
             assert entry["learning_starts"] == 1000
             assert entry["n_timesteps"] == {LAKE: 20_000, ENV_IDS[1]: 40_000}[env_id]
