@@ -1,7 +1,7 @@
 """Run a benchmark suite, algorithms x env ids x seeds, through the zoo entry point ``benchmarks.train``, and report it.
 
 Each run is a subprocess ``python -m benchmarks.train ...`` (one torch thread), ``--jobs`` of them at a time. Every
-run trains from random starts (the configs in ``benchmarks/hyperparams/``) and is evaluated by the zoo's
+run on a lake trains from random starts (the configs in ``benchmarks/hyperparams/``) and is evaluated by the zoo's
 ``EvalCallback`` from the fixed start with the sparse reward r = w. A finished run leaves ``result.json`` in its
 folder: a rerun skips it, and redoes a run that was killed or whose settings changed. The runner writes, under
 ``benchmarks/results/<suite>/``: ``summary.md``, ``learning_curves.png``, ``value_map.png`` (when RFPG is in the suite),
@@ -9,6 +9,9 @@ folder: a rerun skips it, and redoes a run that was killed or whose settings cha
 
     python -m benchmarks.suite --suite quick --jobs 2
     python -m benchmarks.suite --suite paper --jobs 2        # about an hour on 2 cores
+    python -m benchmarks.suite --suite rewards --jobs 2      # claim (2): DDPG under four reward designs
+    python -m benchmarks.suite --suite buffers --jobs 2      # claim (3): small and large experience pools
+    python -m benchmarks.suite --suite gym --jobs 2          # reward-free MountainCar and CartPole
     python -m benchmarks.suite --suite quick --n-timesteps 2000 --output /tmp/quick   # a shorter try
     python -m benchmarks.suite --suite quick --report-only   # rewrite the report from the finished runs
 """
