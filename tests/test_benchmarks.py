@@ -203,3 +203,18 @@ def test_optimize_two_workers_share_a_journal(tmp_path):
     trials = study.get_trials(states=[optuna.trial.TrialState.COMPLETE])
     assert len(trials) == 2
     assert all("exploration_rate" in trial.params for trial in trials)
+
+
+def test_survival_success_is_reaching_the_time_limit(tmp_path):
+    # CartPole has no targets: the suite counts an evaluation episode that lasts 500 steps as a success
+    run = next(run for run in suite.plan(suite.SUITES["gym"]) if run.env_id == suite.CARTPOLE)
+    folder = run.folder(tmp_path) / run.algorithm.algo / f"{run.env_id}_1"
+    folder.mkdir(parents=True)
+    np.savez(
+        folder / "evaluations.npz",
+        timesteps=np.array([1000, 2000]),
+        results=np.array([[500.0, 20.0], [500.0, 500.0]]),
+        ep_lengths=np.array([[500, 20], [500, 500]]),
+        successes=np.zeros((2, 2)),
+    )
+    np.testing.assert_array_equal(suite.load_evaluations(run, tmp_path)["success_rate"], [0.5, 1.0])
