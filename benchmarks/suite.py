@@ -86,6 +86,7 @@ ALGORITHMS = {
     # Gymnasium's own tasks, reward-free (envs/reward_free.py): the baselines train on the env's reward
     "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg.yml"),
     "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou.yml"),
+    "rfpg_ou": Algorithm("RFPG (OU noise 0.5, gamma 0.99)", "rfpg", "rfpg_ou.yml"),
 }
 
 
@@ -141,7 +142,7 @@ SUITES = {
     ),
     # Reward-free on Gymnasium's own tasks: RFPG reads only w, the baselines the env's reward
     "gym": Suite(
-        ("rfpg", "ddpg_env", "ddpg_ou"),
+        ("rfpg", "rfpg_ou", "ddpg_env", "ddpg_ou"),
         (MOUNTAIN_CAR, CARTPOLE),
         (0, 1, 2),
         {MOUNTAIN_CAR: 50_000, CARTPOLE: 20_000},

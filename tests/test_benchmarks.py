@@ -40,17 +40,17 @@ def train_args(algo: str, log_folder: Path, n_timesteps: int = 300, seed: int = 
 def test_hyperparams_files(config):
     hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
     lakes = [env_id for env_id in hyperparams if env_id in suite.LAKES]
-    assert lakes == ([LAKE] if config in ("ddpg_shaped_weak", "ddpg_shaped_l1") else [] if config == "ddpg_ou" else ENV_IDS)
+    assert lakes == ([LAKE] if config in ("ddpg_shaped_weak", "ddpg_shaped_l1") else [] if config.endswith("_ou") else ENV_IDS)
     for env_id, entry in hyperparams.items():
         # The protocol every algorithm of the benchmark shares
         assert entry["policy"] == "MlpPolicy"
         assert eval(entry["policy_kwargs"]) == {"net_arch": [64, 64]}
         assert entry["batch_size"] == 256
-        if config.startswith(("ddpg", "td3")):
-            noise = ("ornstein-uhlenbeck", 0.5) if config == "ddpg_ou" else ("normal", 0.1)
+        if config.startswith(("ddpg", "td3", "rfpg_ou")):
+            noise = ("ornstein-uhlenbeck", 0.5) if config.endswith("_ou") else ("normal", 0.1)
             assert (entry["noise_type"], entry["noise_std"]) == noise
         if config == "rfpg":
-            # Everything else is RFPG's own default; gamma is the one key tuned per env
+            # Everything else is RFPG's own default (rfpg_ou.yml is the tuned variant)
             protocol = {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs"}
             assert set(entry) <= protocol | {"gamma"}
         if env_id in suite.LAKES:
