@@ -64,7 +64,7 @@ class RFPG(OffPolicyAlgorithm):
     :param improvement_coef: weight of the policy-improvement term
     :param policy_delay: the action network and both targets are updated once every ``policy_delay`` gradient
         steps, P and G at every step (TD3's delayed policy updates); 1 updates all at every step, as Algorithm 1
-        does. The default 2 learns as well (docs/algorithm.md) and costs a quarter less per step
+        does. The default 2 learns as well (docs/algorithm.md) and takes a fifth less time per gradient step
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
