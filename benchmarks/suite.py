@@ -51,7 +51,7 @@ LAKES = (LAKE4, LAKE8)
 # Envs with failure states and no targets: an episode that lasts until the time limit is a success
 SURVIVAL_ENVS = (CARTPOLE,)
 # Evaluate the lakes from the fixed start with the sparse reward r = w (the env's defaults), whatever the training env
-EVAL_ENV_KWARGS = {LAKE4: ["start:'fixed'"], LAKE8: ["start:'fixed'"]}
+EVAL_ENV_KWARGS = {env_id: ["start:'fixed'"] for env_id in LAKES}
 
 
 @dataclass(frozen=True)
