@@ -763,3 +763,25 @@ def test_fused_adam_by_default(tmp_path):
     assert not model.actor.optimizer.defaults["fused"] and model.actor.optimizer.defaults["eps"] == 1e-5
     model = make_model(seed=0, policy_kwargs=dict(optimizer_class=th.optim.SGD))
     assert "fused" not in model.policy.optimizer_kwargs
+
+
+@pytest.mark.parametrize("policy_delay", [1, 2, 3])
+def test_policy_delay(policy_delay):
+    # P and G learn at every gradient step; A, A-target and G-target at every policy_delay-th one (Algorithm 1: 1)
+    model = make_model(seed=0, policy_delay=policy_delay)
+    model.learn(150)  # 100 random steps, then 50 gradient steps
+    for _ in range(2 * policy_delay):
+        before = {name: th.cat([p.detach().flatten() for p in getattr(model, name).parameters()]) for name in NETWORKS}
+        model.train(gradient_steps=1, batch_size=32)
+        changed = {
+            name: not th.equal(before[name], th.cat([p.detach().flatten() for p in getattr(model, name).parameters()]))
+            for name in NETWORKS
+        }
+        policy_step = model._n_updates % policy_delay == 0
+        assert changed == {
+            "actor": policy_step,
+            "actor_target": policy_step,
+            "value_net": True,
+            "value_net_target": policy_step,
+            "predictor": True,
+        }
