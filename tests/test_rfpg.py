@@ -28,6 +28,7 @@ from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import get_device
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 from torch import nn
+from torch.nn.utils import parameters_to_vector
 
 import sb3_rfpg_envs  # noqa: F401
 from sb3_rfpg import RFPG, RFPGPolicy, StateQuantityReplayBuffer
@@ -770,13 +771,15 @@ def test_policy_delay(policy_delay):
     # P and G learn at every gradient step; A, A-target and G-target at every policy_delay-th one (Algorithm 1: 1)
     model = make_model(seed=0, policy_delay=policy_delay)
     model.learn(150)  # 100 random steps, then 50 gradient steps
+
+    def parameters() -> dict[str, th.Tensor]:
+        return {name: parameters_to_vector(getattr(model, name).parameters()).detach().clone() for name in NETWORKS}
+
     for _ in range(2 * policy_delay):
-        before = {name: th.cat([p.detach().flatten() for p in getattr(model, name).parameters()]) for name in NETWORKS}
+        before = parameters()
         model.train(gradient_steps=1, batch_size=32)
-        changed = {
-            name: not th.equal(before[name], th.cat([p.detach().flatten() for p in getattr(model, name).parameters()]))
-            for name in NETWORKS
-        }
+        after = parameters()
+        changed = {name: not th.equal(before[name], after[name]) for name in NETWORKS}
         policy_step = model._n_updates % policy_delay == 0
         assert changed == {
             "actor": policy_step,
