@@ -18,34 +18,45 @@ import numpy as np
 
 RESULTS = Path(__file__).parent / "results" / "ablation"
 
+# The defaults of version 0.2 (one-step value targets, no target replay, plain epsilon-greedy): the rows of
+# results/ablation/ and results/ablation_8x8/ that predate 0.3 were measured with them, and pin them
+V02 = {"horizon": 1, "target_batch_size": 0, "random_action_repeat": 1}
 # The defaults before version 0.2 (policy_delay=1, for-loop Adam), with which the rows that pin them were measured
-ALGORITHM_1 = {"policy_delay": 1, "policy_kwargs": {"optimizer_kwargs": {}}}
+ALGORITHM_1 = {**V02, "policy_delay": 1, "policy_kwargs": {"optimizer_kwargs": {}}}
 # Each variant: RFPG keyword arguments on top of the defaults
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
+    "v0.2": V02,
     # Every network updated at every gradient step, as Algorithm 1 does
     "algorithm_1": ALGORITHM_1,
     "separate_special_loss": ALGORITHM_1,
     "sampled": {"value_target": "sampled", **ALGORITHM_1},
-    "best": {"value_target": "best", "n_action_samples": 16},
+    "best": {"value_target": "best", "n_action_samples": 16, **V02},
     "improvement": {"n_action_samples": 16, **ALGORITHM_1},
-    "policy_delay_2": {"policy_delay": 2, "policy_kwargs": {"optimizer_kwargs": {}}},
-    "lr_3e-4": {"learning_rate": 3e-4},
-    "big_value": {"policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [256, 256], "pn": [64, 64]}}},
+    "policy_delay_2": {**V02, "policy_delay": 2, "policy_kwargs": {"optimizer_kwargs": {}}},
+    "lr_3e-4": {"learning_rate": 3e-4, **V02},
+    "big_value": {"policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [256, 256], "pn": [64, 64]}}, **V02},
     "paper": {
+        **V02,
         "gamma": 0.9,
         "target_policy_noise": 0.0,
         "policy_delay": 1,
         "policy_kwargs": {"n_values": 1, "optimizer_kwargs": {}},
     },
-    "one_value_head": {"policy_kwargs": {"n_values": 1}},
-    "no_smoothing": {"target_policy_noise": 0.0},
-    "gamma_0.9": {"gamma": 0.9},
-    "gamma_0.97": {"gamma": 0.97},
-    "gamma_0.98": {"gamma": 0.98},
-    "gamma_0.99": {"gamma": 0.99},
-    "eps_0.3": {"exploration_rate": 0.3},
-    "eps_0.0": {"exploration_rate": 0.0},
+    "one_value_head": {"policy_kwargs": {"n_values": 1}, **V02},
+    "no_smoothing": {"target_policy_noise": 0.0, **V02},
+    **{f"gamma_{gamma}": {"gamma": gamma, **V02} for gamma in (0.9, 0.97, 0.98, 0.99)},
+    "eps_0.3": {"exploration_rate": 0.3, **V02},
+    "eps_0.0": {"exploration_rate": 0.0, **V02},
+    # Version 0.3's long-horizon defaults, one at a time: the imagined horizon H, the learned end of episode
+    # against the env's own W(s), the target replay and the temporally-extended exploration
+    **{f"horizon_{h}": {"horizon": h} for h in (1, 3, 10)},
+    "oracle_w": {},
+    "no_target_replay": {"target_batch_size": 0},
+    "no_repeat": {"random_action_repeat": 1},
+    "no_repeat_eps_0.3": {"random_action_repeat": 1, "exploration_rate": 0.3},
+    "improvement_16": {"n_action_samples": 16},
+    "v0.2_repeat": {**V02, "random_action_repeat": 100},
 }
 
 
@@ -63,6 +74,30 @@ def separate_special_loss_rfpg():
             return loss
 
     return SeparateSpecialLossRFPG
+
+
+def oracle_w_rfpg(env_id: str):
+    """RFPG whose imagined rollouts end where the lake's own W(s) says, instead of at P's learned Ŵ."""
+    import gymnasium as gym
+    import torch as th
+
+    from sb3_rfpg import RFPG
+
+    lake = gym.make(env_id).unwrapped
+
+    class OracleWRFPG(RFPG):
+        def _setup_model(self) -> None:
+            super()._setup_model()
+            predictor = self.predictor
+
+            def imagine(obs, actions):
+                next_obs = predictor(obs, actions)
+                special = lake.state_quantity(next_obs.cpu().numpy()) != 0
+                return next_obs, th.as_tensor(special, dtype=th.float32, device=next_obs.device).reshape(-1, 1)
+
+            predictor.imagine = imagine
+
+    return OracleWRFPG
 
 
 def evaluate_success(model, env_id: str, n_episodes: int, seed: int) -> float:
@@ -99,7 +134,12 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
                 curve.append((self.num_timesteps, evaluate_success(self.model, env_id, eval_episodes, 10_000)))
             return True
 
-    algorithm = separate_special_loss_rfpg() if variant == "separate_special_loss" else RFPG
+    if variant == "separate_special_loss":
+        algorithm = separate_special_loss_rfpg()
+    elif variant == "oracle_w":
+        algorithm = oracle_w_rfpg(env_id)
+    else:
+        algorithm = RFPG
     model = algorithm("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **VARIANTS[variant])
     start = time.perf_counter()
     model.learn(steps, callback=Evaluate())

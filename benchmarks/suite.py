@@ -51,7 +51,42 @@ LAKES = (LAKE4, LAKE8)
 # Envs with failure states and no targets: an episode that lasts until the time limit is a success
 SURVIVAL_ENVS = (CARTPOLE,)
 # Evaluate the lakes from the fixed start with the sparse reward r = w (the env's defaults), whatever the training env
-EVAL_ENV_KWARGS = {env_id: ["start:'fixed'"] for env_id in LAKES}
+# The Monitor logs whether each training episode on a lake reached the goal (the per-seed diagnosis reads it)
+LAKE_MONITOR_KWARGS = "dict(info_keywords=('is_success',))"
+
+
+@dataclass(frozen=True)
+class Task:
+    """
+    A task that is not a registered id of its own: a registered env id with env kwargs on top of its config's.
+
+    :param env_id: the registered id, whose config entry (``benchmarks/hyperparams/*.yml``) the task uses
+    :param env_kwargs: keyword arguments of ``gym.make``, for training and evaluation alike
+    """
+
+    env_id: str
+    env_kwargs: dict[str, Any]
+
+
+def random_lake(size: int, map_seed: int, speed: float) -> Task:
+    """A ``generate_random_map`` lake (p = 0.8), in the 8x8 lake's config (200 steps per episode)."""
+    return Task(LAKE8, {"map_name": None, "size": size, "map_seed": map_seed, "speed": speed})
+
+
+# Lakes that are in no config and in no test: unseen maps of two sizes, at two speeds
+RANDOM_LAKES = {
+    f"RandomLake{size}x{size}-map{map_seed}-speed{speed}": random_lake(size, map_seed, speed)
+    for size in (6, 8)
+    for speed in (0.3, 0.2)
+    for map_seed in range(5)
+}
+SMOKE_LAKE = "RandomLake4x4-map0-speed0.5"
+TASKS: dict[str, Task] = {**RANDOM_LAKES, SMOKE_LAKE: random_lake(4, 0, 0.5)}
+
+
+def _zoo_kwargs(kwargs: dict[str, Any]) -> list[str]:
+    """Env kwargs in the zoo's command-line syntax, ``key:python-expression``."""
+    return [f"{key}:{value!r}" for key, value in kwargs.items()]
 
 
 @dataclass(frozen=True)
@@ -72,6 +107,8 @@ ALGORITHMS = {
     "rfpg": Algorithm("RFPG", "rfpg", "rfpg.yml"),
     "ddpg": Algorithm("DDPG (r = w)", "ddpg", "ddpg.yml"),
     "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
+    # The reward a practitioner writes: r = 10 w - d / n per step
+    "ddpg_goal": Algorithm("DDPG (hand-shaped r = 10 w - d/n)", "ddpg", "ddpg_goal.yml"),
     "td3": Algorithm("TD3 (r = w)", "td3", "td3.yml"),
     "sac": Algorithm("SAC (r = w)", "sac", "sac.yml"),
     # Claim (2) of §3.2: more reward designs for DDPG, eq. 1 with weaker weights and another norm
@@ -94,7 +131,7 @@ ALGORITHMS = {
 class Suite:
     """
     :param algorithms: keys of ``ALGORITHMS``
-    :param env_ids: the lakes
+    :param env_ids: registered env ids, or names of ``TASKS``
     :param seeds: one run per seed
     :param n_timesteps: training steps per env id
     :param n_evaluations: evaluations per run, every ``n_timesteps // n_evaluations`` steps
@@ -115,7 +152,7 @@ SUITES = {
     # A few minutes on 2 cores: RFPG takes about 7 ms per step, DDPG about 3 ms
     "quick": Suite(("rfpg", "ddpg"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
     "paper": Suite(
-        ("rfpg", "ddpg", "ddpg_shaped", "td3", "sac"),
+        ("rfpg", "ddpg", "ddpg_goal", "ddpg_shaped", "td3", "sac"),
         (LAKE4, LAKE8),
         (0, 1, 2, 3, 4),
         {LAKE4: 20_000, LAKE8: 40_000},
@@ -149,13 +186,22 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=10,
     ),
+    # Unseen lakes: generate_random_map lakes of two sizes at two speeds, one training seed per map
+    "random_lakes": Suite(
+        ("rfpg", "ddpg_goal"),
+        tuple(RANDOM_LAKES),
+        (0,),
+        {name: 30_000 if task.env_kwargs["size"] == 6 else 40_000 for name, task in RANDOM_LAKES.items()},
+        n_evaluations=10,
+        eval_episodes=50,
+    ),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(
         ("rfpg", "ddpg"),
-        (LAKE4,),
+        (LAKE4, SMOKE_LAKE),
         (0,),
-        {LAKE4: 400},
+        {LAKE4: 400, SMOKE_LAKE: 400},
         n_evaluations=2,
         eval_episodes=2,
         hyperparams={"learning_starts": "100"},
@@ -182,6 +228,22 @@ class Run:
     def name(self) -> str:
         return f"{self.key} {self.env_id} seed {self.seed}"
 
+    @property
+    def gym_id(self) -> str:
+        """The registered env id: ``env_id`` itself, or the id of the task it names"""
+        return TASKS[self.env_id].env_id if self.env_id in TASKS else self.env_id
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """The training env's kwargs: the config's, with the task's on top"""
+        entry = yaml.safe_load((HYPERPARAMS / self.algorithm.conf).read_text())[self.gym_id]
+        return {**entry.get("env_kwargs", {}), **(TASKS[self.env_id].env_kwargs if self.env_id in TASKS else {})}
+
+    @property
+    def eval_env_kwargs(self) -> dict[str, Any]:
+        """The evaluation env's kwargs on a lake: the task's map, from the fixed start, with the sparse reward r = w"""
+        return {**(TASKS[self.env_id].env_kwargs if self.env_id in TASKS else {}), "start": "fixed"}
+
     def folder(self, output: Path) -> Path:
         return output / "runs" / self.key / self.env_id / f"seed_{self.seed}"
 
@@ -193,7 +255,7 @@ class Run:
             "--algo",
             self.algorithm.algo,
             "--env",
-            self.env_id,
+            self.gym_id,
             "-conf",
             str(HYPERPARAMS / self.algorithm.conf),
             "--seed",
@@ -211,16 +273,25 @@ class Run:
             "-f",
             str(self.folder(output)),
         ]
-        if self.env_id in EVAL_ENV_KWARGS:
-            command += ["--eval-env-kwargs", *EVAL_ENV_KWARGS[self.env_id]]
-        if self.hyperparams:
-            command += ["-params", *(f"{key}:{value}" for key, value in self.hyperparams.items())]
+        if self.env_id in TASKS:
+            command += ["--env-kwargs", *_zoo_kwargs(self.env_kwargs)]
+        if self.gym_id in LAKES:
+            command += ["--eval-env-kwargs", *_zoo_kwargs(self.eval_env_kwargs)]
+        params = dict(self.hyperparams)
+        if self.gym_id in LAKES:
+            params.setdefault("monitor_kwargs", LAKE_MONITOR_KWARGS)
+        if params:
+            command += ["-params", *(f"{key}:{value}" for key, value in params.items())]
         return command
 
 
 def config_hash(conf: str, env_id: str) -> str:
-    """A digest of the config entry a run uses, so that editing it makes the run go again."""
-    entry = yaml.safe_load((HYPERPARAMS / conf).read_text())[env_id]
+    """A digest of the config entry (and the task) a run uses, so that editing either makes the run go again."""
+    if env_id in TASKS:
+        task = TASKS[env_id]
+        entry = {**yaml.safe_load((HYPERPARAMS / conf).read_text())[task.env_id], "task": asdict(task)}
+    else:
+        entry = yaml.safe_load((HYPERPARAMS / conf).read_text())[env_id]
     return hashlib.sha256(json.dumps(entry, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -248,7 +319,7 @@ def plan(suite: Suite, n_timesteps: int | None = None, seeds: tuple[int, ...] | 
 def zoo_folder(run: Run, output: Path) -> Path | None:
     """The zoo's log folder of a run, ``<run folder>/<algo>/<env id>_<n>``, the latest one."""
     folders = sorted(
-        (run.folder(output) / run.algorithm.algo).glob(f"{run.env_id}_*"), key=lambda path: int(path.name.split("_")[-1])
+        (run.folder(output) / run.algorithm.algo).glob(f"{run.gym_id}_*"), key=lambda path: int(path.name.split("_")[-1])
     )
     return folders[-1] if folders else None
 
@@ -366,12 +437,12 @@ def load_evaluations(run: Run, output: Path) -> dict[str, np.ndarray]:
     assert folder is not None
     with np.load(folder / "evaluations.npz") as data:
         results, lengths = data["results"], data["ep_lengths"]
-        if run.env_id in SURVIVAL_ENVS:
+        if run.gym_id in SURVIVAL_ENVS:
             import gymnasium as gym
 
             import sb3_rfpg_envs  # noqa: F401  (registers the env ids)
 
-            successes = (lengths >= gym.spec(run.env_id).max_episode_steps).mean(axis=1)
+            successes = (lengths >= gym.spec(run.gym_id).max_episode_steps).mean(axis=1)
         else:
             successes = data["successes"].mean(axis=1) if "successes" in data else np.full(len(results), np.nan)
         return {
@@ -437,6 +508,45 @@ def summary_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.nda
             f"{final_success.mean():.0f} ± {final_success.std():.0f} | {iqm:.0f} [{low:.0f}, {high:.0f}] | "
             f"{final_return.mean():.2f} ± {final_return.std():.2f} | {reached} | {seconds:.2f} |"
         )
+    return rows
+
+
+def training_success(run: Run, output: Path) -> tuple[float, float]:
+    """Share of the training episodes that reached the goal, over the run and its last 100 episodes (NaN if not logged)."""
+    folder = zoo_folder(run, output)
+    path = None if folder is None else folder / "0.monitor.csv"
+    if path is None or not path.is_file():
+        return float("nan"), float("nan")
+    lines = path.read_text().splitlines()[1:]  # the first line is the Monitor's JSON header
+    columns = lines[0].split(",")
+    if "is_success" not in columns:
+        return float("nan"), float("nan")
+    column = columns.index("is_success")
+    successes = np.array([row.split(",")[column] == "True" for row in lines[1:]], dtype=float)
+    return (float(successes.mean()), float(successes[-100:].mean())) if len(successes) else (float("nan"), float("nan"))
+
+
+def diagnosis_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path) -> list[str]:
+    """
+    Per run on a lake: the final success, where the last evaluation's episodes ended (the eval env's return r = w
+    is +1 at the goal, -1 in a hole and 0 at the time limit) and how often the training episodes reached the goal.
+    """
+    rows = []
+    for (key, env_id), runs in results.items():
+        for run, evaluation in runs:
+            folder = zoo_folder(run, output)
+            if run.gym_id not in LAKES or folder is None:
+                continue
+            with np.load(folder / "evaluations.npz") as data:
+                last = data["results"][-1]
+            goal, hole = 100 * float((last > 0.5).mean()), 100 * float((last < -0.5).mean())
+            overall, recent = training_success(run, output)
+            to_success = steps_to_success(evaluation["timesteps"], evaluation["success_rate"])
+            rows.append(
+                f"| {ALGORITHMS[key].label} | {env_id} | {run.seed} | {100 * evaluation['success_rate'][-1]:.0f} | "
+                f"{goal:.0f} / {hole:.0f} / {100 - goal - hole:.0f} | {100 * overall:.0f} | {100 * recent:.0f} | "
+                f"{f'{to_success:.0f}' if np.isfinite(to_success) else 'not reached'} |"
+            )
     return rows
 
 
@@ -544,26 +654,31 @@ def value_and_prediction_error(model, env, resolution: int = 20, n_directions: i
     return values.reshape(shape), errors.reshape(shape)
 
 
+def _load_rfpg_and_lake(run: Run, output: Path):
+    """The trained RFPG model of a finished run and its lake (the training env's map, unwrapped)."""
+    import gymnasium as gym
+
+    from sb3_rfpg import RFPG
+
+    folder = zoo_folder(run, output)
+    assert folder is not None
+    model = RFPG.load(folder / f"{run.gym_id}.zip", device="cpu")
+    return model, gym.make(run.gym_id, **run.env_kwargs).unwrapped
+
+
 def plot_value_maps(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path, path: Path) -> bool:
     """RFPG's G over each lake and its prediction network's error, for the first seed. False without RFPG on a lake."""
-    import gymnasium as gym
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from sb3_rfpg import RFPG
-
-    maps = [(env_id, runs[0][0]) for (key, env_id), runs in results.items() if key == "rfpg" and env_id in LAKES]
+    maps = [(env_id, runs[0][0]) for (key, env_id), runs in results.items() if key == "rfpg" and runs[0][0].gym_id in LAKES]
     if not maps:
         return False
     figure, axes = plt.subplots(len(maps), 2, figsize=(11, 5 * len(maps)), squeeze=False)
     for row, (env_id, run) in enumerate(maps):
-        folder = zoo_folder(run, output)
-        assert folder is not None
-        model = RFPG.load(folder / f"{env_id}.zip", device="cpu")
-        env_kwargs = yaml.safe_load((HYPERPARAMS / run.algorithm.conf).read_text())[env_id].get("env_kwargs", {})
-        env = gym.make(env_id, **env_kwargs).unwrapped
+        model, env = _load_rfpg_and_lake(run, output)
         values, errors = value_and_prediction_error(model, env)
         extent = (0, env.n, env.n, 0)
         image = axes[row, 0].imshow(values, extent=extent, cmap="RdBu", vmin=-1, vmax=1, interpolation="nearest")
@@ -576,6 +691,44 @@ def plot_value_maps(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.
             _draw_lake(axis, env)
     figure.tight_layout()
     figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return True
+
+
+def plot_value_maps_per_seed(
+    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path, path: Path
+) -> bool:
+    """G of every RFPG run on a lake, one panel per (lake, seed), titled with its final success. False if none."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = [
+        (env_id, run, evaluation)
+        for (key, env_id), runs in results.items()
+        if key == "rfpg"
+        for run, evaluation in runs
+        if run.gym_id in LAKES
+    ]
+    if not panels:
+        return False
+    n_cols = min(len(panels), 5)
+    n_rows = -(-len(panels) // n_cols)
+    figure, axes = plt.subplots(n_rows, n_cols, figsize=(3.6 * n_cols, 3.6 * n_rows), squeeze=False)
+    for axis in axes.ravel()[len(panels) :]:
+        axis.set_axis_off()
+    for axis, (env_id, run, evaluation) in zip(axes.ravel(), panels, strict=False):
+        model, env = _load_rfpg_and_lake(run, output)
+        values, _ = value_and_prediction_error(model, env, resolution=10, n_directions=1)
+        axis.imshow(values, extent=(0, env.n, env.n, 0), cmap="RdBu", vmin=-1, vmax=1, interpolation="nearest")
+        _draw_lake(axis, env)
+        axis.set_xlabel("")
+        axis.set_ylabel("")
+        axis.set_title(f"{env_id}\nseed {run.seed}: {100 * evaluation['success_rate'][-1]:.0f} %", fontsize=8)
+    figure.suptitle("RFPG value G(s) per seed (blue +1, red -1), final success from the fixed start")
+    figure.tight_layout()
+    figure.savefig(path, dpi=90)
     plt.close(figure)
     return True
 
@@ -596,7 +749,7 @@ def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: i
         results.setdefault((run.key, run.env_id), []).append((run, evaluation))
 
     example = runs[0]
-    lakes = all(run.env_id in LAKES for run in runs)
+    lakes = all(run.gym_id in LAKES for run in runs)
     lines = [
         f"# Benchmark suite `{suite_name}`",
         "",
@@ -647,11 +800,28 @@ def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: i
             "|---|---|---|---|",
             *aggregate_rows(results, env_ids),
         ]
+    diagnosis = diagnosis_rows(results, output)
+    if diagnosis:
+        lines += [
+            "",
+            "## Per seed",
+            "",
+            "Where the last evaluation's episodes ended, and the share of the training episodes (from random starts, "
+            "with exploration) that reached the goal, over the whole run and over its last 100 episodes. "
+            "The value map of every RFPG seed is `value_maps_per_seed.png`.",
+            "",
+            f"| algo | env_id | seed | success (%) | goal / hole / time limit (%) | training success (%) "
+            f"| last 100 (%) | steps to {100 * SUCCESS_THRESHOLD:.0f} % |",
+            "|---|---|---|---|---|---|---|---|",
+            *diagnosis,
+        ]
     if results:
         plot_learning_curves(results, output / "learning_curves.png", lakes)
         figures = ["![learning curves](learning_curves.png)"]
         if plot_value_maps(results, output, output / "value_map.png"):
             figures.append("![RFPG value and prediction error](value_map.png)")
+        if plot_value_maps_per_seed(results, output, output / "value_maps_per_seed.png"):
+            figures.append("![RFPG value per seed](value_maps_per_seed.png)")
         lines += ["", *figures]
     lines += ["", "Raw evaluations per run: `evaluations/<algo>_<env_id>_seed<seed>.csv`; the zoo's logs: `runs/`."]
     summary = "\n".join(lines) + "\n"

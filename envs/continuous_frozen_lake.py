@@ -14,6 +14,7 @@ _COLOURS = {
     b"G": (60, 180, 75),
 }
 _AGENT_COLOUR = (220, 40, 40)
+REWARDS = ("sparse", "shaped", "goal_distance")
 _GRID_COLOUR = (120, 140, 170)
 
 
@@ -80,6 +81,10 @@ class ContinuousFrozenLakeEnv(gym.Env):
     - ``reward="shaped"``: eq. 1 of the paper, r = w - ||b * (s - s_g)||_m, the weighted m-norm of the
       distance to the centre of the goal cell, with the terminal w on top. ``b`` is ``reward_weights``
       (default ``1 / n`` per coordinate, so the penalty stays below ~1.5) and ``m`` is ``reward_norm``.
+      With a terminal weight of 1, ending the episode in the nearest hole beats a long walk to the goal.
+    - ``reward="goal_distance"``: the design a practitioner writes, r = c * w - d / n per step, with d the
+      Euclidean distance to the centre of the goal cell and c = ``terminal_weight`` (default 10): the goal is
+      worth more than any walk costs, and a hole more than the walk it saves.
 
     ## Starting State
 
@@ -111,7 +116,7 @@ class ContinuousFrozenLakeEnv(gym.Env):
     * ``slip_prob``: probability that the commanded direction is replaced by a random one.
     * ``speed``: cells moved per step at full action.
     * ``start``: ``"fixed"`` or ``"random"``.
-    * ``reward``, ``reward_weights``, ``reward_norm``: the reward, see above.
+    * ``reward``, ``reward_weights``, ``reward_norm``, ``terminal_weight``: the reward, see above.
     * ``render_mode``: ``"rgb_array"`` (numpy only) or ``"human"`` (matplotlib window).
 
     ## Version History
@@ -135,6 +140,7 @@ class ContinuousFrozenLakeEnv(gym.Env):
         reward: str = "sparse",
         reward_weights: Sequence[float] | None = None,
         reward_norm: float = 2.0,
+        terminal_weight: float = 10.0,
     ):
         self.desc = _load_map(desc, map_name, size, p, map_seed)
         self.nrow, self.ncol = self.desc.shape
@@ -144,8 +150,10 @@ class ContinuousFrozenLakeEnv(gym.Env):
             raise ValueError(f"speed must be in (0, 1] cells per step so the agent cannot jump over a cell, got {speed}")
         if start not in ("fixed", "random"):
             raise ValueError(f"start must be 'fixed' or 'random', got {start!r}")
-        if reward not in ("sparse", "shaped"):
-            raise ValueError(f"reward must be 'sparse' or 'shaped', got {reward!r}")
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
+        if not (np.isfinite(terminal_weight) and terminal_weight > 0):
+            raise ValueError(f"terminal_weight must be a positive number, got {terminal_weight}")
         if reward_weights is None:
             reward_weights = (1.0 / self.ncol, 1.0 / self.ncol)
         if len(reward_weights) != 2:
@@ -162,6 +170,7 @@ class ContinuousFrozenLakeEnv(gym.Env):
         self.reward = reward
         self.reward_weights = np.asarray(reward_weights, dtype=np.float64)
         self.reward_norm = float(reward_norm)
+        self.terminal_weight = float(terminal_weight)
         self.render_mode = render_mode
 
         # Cell centres, (x, y) order
@@ -192,6 +201,8 @@ class ContinuousFrozenLakeEnv(gym.Env):
     def _reward(self, w: int) -> float:
         if self.reward == "sparse":
             return float(w)
+        if self.reward == "goal_distance":
+            return float(self.terminal_weight * w - np.linalg.norm(self.position - self.goal_position) / self.n)
         # eq. 1: a weighted m-norm of the distance to the goal, as a penalty
         distance = np.linalg.norm(self.reward_weights * (self.position - self.goal_position), ord=self.reward_norm)
         return float(w - distance)

@@ -54,6 +54,10 @@ class StateQuantityReplayBuffer(ReplayBuffer):
     never reaches the algorithm. Samples are ``StateQuantitySamples``, which have no reward field.
     Time-limit truncation is not a terminal state (``handle_timeout_termination``), as in ``ReplayBuffer``.
 
+    ``sample_targets()`` draws only transitions into a target state (w > 0): the rarest and the only source of
+    positive value, which RFPG adds to every batch (``target_batch_size``). The buffer keeps their indices,
+    found again only when a target transition is stored or overwritten.
+
     :param buffer_size: Max number of elements in the buffer
     :param observation_space: Observation space
     :param action_space: Action space
@@ -68,6 +72,7 @@ class StateQuantityReplayBuffer(ReplayBuffer):
         super().__init__(*args, **kwargs)
         # The parent's reward storage holds w: same array, no copy
         self.state_quantities = self.rewards
+        self._target_indices: np.ndarray | None = None  # flat indices (pos * n_envs + env); None: to be found again
 
     def add(  # type: ignore[override]
         self,
@@ -78,10 +83,39 @@ class StateQuantityReplayBuffer(ReplayBuffer):
         done: np.ndarray,
         infos: list[dict[str, Any]],
     ) -> None:
-        super().add(obs, next_obs, action, read_state_quantities(infos), done, infos)
+        state_quantities = read_state_quantities(infos)
+        if (state_quantities > 0).any() or (self.state_quantities[self.pos] > 0).any():
+            self._target_indices = None
+        super().add(obs, next_obs, action, state_quantities, done, infos)
 
-    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> StateQuantitySamples:  # type: ignore[override]
-        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
+    def target_indices(self) -> np.ndarray:
+        """Flat indices ``pos * n_envs + env`` of the stored transitions into a target state (w > 0)."""
+        if self._target_indices is None:
+            upper = self.buffer_size if self.full else self.pos
+            self._target_indices = np.flatnonzero(self.state_quantities[:upper] > 0)
+        indices = self._target_indices
+        if self.optimize_memory_usage:
+            # The transition at pos has lost its next observation
+            indices = indices[indices // self.n_envs != self.pos]
+        return indices
+
+    def sample_targets(self, batch_size: int, env: VecNormalize | None = None) -> StateQuantitySamples | None:
+        """
+        Sample transitions into a target state (w > 0), uniformly among those stored.
+
+        :return: ``batch_size`` samples, or None if the buffer holds no target transition yet
+        """
+        indices = self.target_indices()
+        if len(indices) == 0:
+            return None
+        chosen = indices[np.random.randint(0, len(indices), size=batch_size)]
+        return self._get_samples(chosen // self.n_envs, env=env, env_indices=chosen % self.n_envs)
+
+    def _get_samples(  # type: ignore[override]
+        self, batch_inds: np.ndarray, env: VecNormalize | None = None, env_indices: np.ndarray | None = None
+    ) -> StateQuantitySamples:
+        if env_indices is None:
+            env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
         if self.optimize_memory_usage:
             next_obs = self._normalize_obs(self.observations[(batch_inds + 1) % self.buffer_size, env_indices, :], env)
         else:

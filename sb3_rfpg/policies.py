@@ -125,14 +125,21 @@ class ValueNet(BaseModel):
 
 class PredictionNet(BaseModel):
     """
-    Prediction network P(s, a) -> s' of eq. 7: the agent's model of the environment.
+    Prediction network P(s, a) -> s' of eq. 7: the agent's model of the environment, with a learned model Ŵ(s, a)
+    of whether the state it leads to is special.
 
-    It predicts the change of the observation, normalised by the observation space's half-widths,
+    ``delta_net`` predicts the change of the observation, normalised by the observation space's half-widths,
     which is better conditioned than predicting s' itself; ``forward`` returns s' in observation units.
+    ``special_net`` predicts, for the same transition, the logit of "s' is special": a target or a failure
+    (W(s') != 0 in eq. 3) or a terminal state. It is learned from the w and the episode ends that the replay buffer
+    holds, so that imagined rollouts (``RFPG(horizon > 1)``) know where an episode ends; the value there is
+    G(s'), which eq. 5 regresses to W(s'). It models the *transition*, not the state, as Dreamer's continue
+    predictor does: under a slip the outcome of (s, a) is uncertain, and the probability is then the chance that
+    the step ends the episode.
 
     :param observation_space: Observation space (a Box)
     :param action_space: Action space
-    :param net_arch: hidden layer sizes
+    :param net_arch: hidden layer sizes (of ``delta_net`` and of ``special_net``)
     :param features_extractor: features extractor for the observation
     :param features_dim: number of features
     :param activation_fn: activation function
@@ -163,24 +170,42 @@ class PredictionNet(BaseModel):
         self.register_buffer("half_width", th.as_tensor(half_width))
         self.register_buffer("low", th.as_tensor(np.asarray(observation_space.low, dtype=np.float32).ravel()))
         self.register_buffer("high", th.as_tensor(np.asarray(observation_space.high, dtype=np.float32).ravel()))
-        self.delta_net = nn.Sequential(
-            *create_mlp(features_dim + get_action_dim(action_space), obs_dim, net_arch, activation_fn)
-        )
+        input_dim = features_dim + get_action_dim(action_space)
+        self.delta_net = nn.Sequential(*create_mlp(input_dim, obs_dim, net_arch, activation_fn))
+        self.special_net = nn.Sequential(*create_mlp(input_dim, 1, net_arch, activation_fn))
+
+    def _inputs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        return th.cat([self.extract_features(obs, self.features_extractor), actions], dim=1)
 
     def predict_delta(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """:return: the predicted (s' - s) / half_width, shape (batch, obs_dim)"""
-        features = self.extract_features(obs, self.features_extractor)
-        return self.delta_net(th.cat([features, actions], dim=1))
+        return self.delta_net(self._inputs(obs, actions))
 
     def delta_target(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
         """:return: the label of eq. 7 in the units of ``predict_delta``, shape (batch, obs_dim)"""
         return (th.flatten(next_obs, start_dim=1) - th.flatten(obs, start_dim=1)) / self.half_width
 
-    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """:return: the predicted next observation p = P(s, a), clipped to the observation space"""
-        next_obs = th.flatten(obs, start_dim=1) + self.predict_delta(obs, actions) * self.half_width
+    def predict_special_logit(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Ŵ(s, a): the logit of the probability that s' is special, shape (batch, 1)"""
+        return self.special_net(self._inputs(obs, actions))
+
+    def next_observation(self, obs: th.Tensor, predicted_delta: th.Tensor) -> th.Tensor:
+        """:return: s + the predicted change, clipped to the observation space, in the shape of ``obs``"""
+        next_obs = th.flatten(obs, start_dim=1) + predicted_delta * self.half_width
         next_obs = th.clamp(next_obs, self.low, self.high)
         return next_obs.reshape((-1, *self.obs_shape))
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """:return: the predicted next observation p = P(s, a), clipped to the observation space"""
+        return self.next_observation(obs, self.predict_delta(obs, actions))
+
+    def imagine(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """
+        One imagined step: p = P(s, a) and the probability that p is special, shapes (batch, *obs_shape) and
+        (batch, 1). The features of s are extracted once for both networks.
+        """
+        inputs = self._inputs(obs, actions)
+        return self.next_observation(obs, self.delta_net(inputs)), th.sigmoid(self.special_net(inputs))
 
 
 class RFPGPolicy(BasePolicy):

@@ -50,6 +50,9 @@ class RFPG(OffPolicyAlgorithm):
     :param exploration_rate: epsilon of the epsilon-greedy exploration (Algorithm 1, line 6): the probability of
         a uniformly random action instead of the action network's. A float, or a schedule of the progress
         remaining (from 1 to 0).
+    :param random_action_repeat: the longest that epsilon-greedy's random action is held: each random action lasts
+        a duration drawn from a zeta distribution (exponent 2) capped at this many steps, temporally-extended
+        epsilon-greedy (Dabney et al., 2021); 1 is plain epsilon-greedy, a new random action at every step
     :param action_noise: optional action noise added to the action network's action (when it is taken)
     :param value_target: the bootstrapped value target of a general state s (eq. 6): ``"predicted"`` uses
         gamma * G-target(P(s, A-target(s))), the paper's reading; ``"best"`` the larger of that and
@@ -65,6 +68,12 @@ class RFPG(OffPolicyAlgorithm):
     :param policy_delay: the action network and both targets are updated once every ``policy_delay`` gradient
         steps, P and G at every step (TD3's delayed policy updates); 1 updates all at every step, as Algorithm 1
         does. The default 2 learns as well (docs/algorithm.md) and takes a fifth less time per gradient step
+    :param horizon: number of steps H that the value target of a general state imagines through P and A-target
+        before it bootstraps from G-target (model-based value expansion); imagined episodes end where the
+        prediction network's learned state quantity Ŵ says so. 1 is the one-step target of eq. 5
+    :param target_batch_size: number of transitions into a target state (w = +1), drawn from all that the buffer
+        holds, added to each batch's special states: the value loss (eq. 6) and P's Ŵ then see the rarest states
+        at every step, not only in the few batches that happen to hold one; 0 disables it
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -112,6 +121,9 @@ class RFPG(OffPolicyAlgorithm):
         n_action_samples: int = 0,
         improvement_coef: float = 1.0,
         policy_delay: int = 2,
+        horizon: int = 5,
+        target_batch_size: int = 16,
+        random_action_repeat: int = 100,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -134,6 +146,14 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"value_target must be one of {VALUE_TARGETS}, got {value_target!r}")
         if policy_delay < 1:
             raise ValueError(f"policy_delay must be a positive number of gradient steps, got {policy_delay}")
+        if random_action_repeat < 1:
+            raise ValueError(f"random_action_repeat must be a positive number of steps, got {random_action_repeat}")
+        if target_batch_size < 0:
+            raise ValueError(f"target_batch_size must be a number of samples >= 0, got {target_batch_size}")
+        if horizon < 1:
+            raise ValueError(f"horizon must be a positive number of imagined steps, got {horizon}")
+        if value_target == "sampled" and horizon > 1:
+            raise ValueError("value_target='sampled' bootstraps from the sampled s' and imagines nothing: use horizon=1")
         if value_target == "best" and n_action_samples < 1:
             raise ValueError("value_target='best' compares sampled actions: set n_action_samples >= 1")
         super().__init__(
@@ -168,6 +188,12 @@ class RFPG(OffPolicyAlgorithm):
         self.n_action_samples = n_action_samples
         self.improvement_coef = improvement_coef
         self.policy_delay = policy_delay
+        self.horizon = horizon
+        self.target_batch_size = target_batch_size
+        self.random_action_repeat = random_action_repeat
+        # The random action each env holds, and for how many more steps
+        self._repeats_left = np.zeros(0, dtype=np.int64)
+        self._repeated_action = np.zeros(0)
 
         if _init_setup_model:
             self._setup_model()
@@ -205,13 +231,22 @@ class RFPG(OffPolicyAlgorithm):
         action_noise: ActionNoise | None = None,
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
-        # Algorithm 1 line 6: epsilon-greedy. With probability epsilon, a uniformly random action per env.
+        # Algorithm 1 line 6: epsilon-greedy. With probability epsilon, a uniformly random action per env, held for
+        # a duration drawn from a zeta distribution up to random_action_repeat steps (1: every step, plain epsilon-greedy)
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-        explore = np.random.random(n_envs) < self.current_exploration_rate
+        if len(self._repeats_left) != n_envs:
+            self._repeats_left = np.zeros(n_envs, dtype=np.int64)
+            self._repeated_action = np.zeros((n_envs, *self.action_space.shape), dtype=self.action_space.dtype)
+        start = (self._repeats_left == 0) & (np.random.random(n_envs) < self.current_exploration_rate)
+        if start.any():
+            self._repeated_action[start] = np.array([self.action_space.sample() for _ in range(int(start.sum()))])
+            durations = np.random.zipf(2.0, size=int(start.sum())) if self.random_action_repeat > 1 else 1
+            self._repeats_left[start] = np.minimum(durations, self.random_action_repeat)
+        explore = self._repeats_left > 0
         if explore.any():
-            random_action = np.array([self.action_space.sample() for _ in range(n_envs)])
-            action = np.where(explore[:, None], random_action, action)
-            buffer_action = np.where(explore[:, None], self.policy.scale_action(random_action), buffer_action)
+            action = np.where(explore[:, None], self._repeated_action, action)
+            buffer_action = np.where(explore[:, None], self.policy.scale_action(self._repeated_action), buffer_action)
+            self._repeats_left[explore] -= 1
         return action, buffer_action
 
     def _value_targets(self, replay_data: StateQuantitySamples) -> th.Tensor:
@@ -221,23 +256,73 @@ class RFPG(OffPolicyAlgorithm):
         Must be called under ``th.no_grad()``.
         """
         if self.value_target in ("predicted", "best"):
-            # The state the target policy is predicted to reach: p = P(s, A-target(s) + clipped noise)
-            target_actions = self.actor_target(replay_data.observations)
-            if self.target_policy_noise > 0:
-                noise = th.randn_like(target_actions) * self.target_policy_noise
-                target_actions = (target_actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
-            next_values = self.value_net_target(self.predictor(replay_data.observations, target_actions))
-            next_values = next_values.min(dim=1, keepdim=True).values
+            targets = self._imagined_targets(replay_data.observations)
             if self.value_target == "best":
                 _, sampled_values = self._best_sampled_actions(replay_data.observations, self.value_net_target)
-                next_values = th.maximum(next_values, sampled_values)
-            targets = self.gamma * next_values
+                targets = th.maximum(targets, self.gamma * sampled_values)
         else:
             # TD(0) on the sampled transition: a special next state contributes its own w
             next_values = self.value_net_target(replay_data.next_observations).min(dim=1, keepdim=True).values
             targets = th.where(self._special_mask(replay_data), replay_data.state_quantities, self.gamma * next_values)
         # eq. 5: V(s) = gamma * V(next), bounded by the special states' values
         return targets.clamp(-1.0, 1.0)
+
+    def _target_actions(self, observations: th.Tensor) -> th.Tensor:
+        """A-target's action with clipped Gaussian noise (target policy smoothing), shape (batch, action_dim)."""
+        actions = self.actor_target(observations)
+        if self.target_policy_noise > 0:
+            noise = th.randn_like(actions) * self.target_policy_noise
+            actions = (actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
+        return actions
+
+    def _imagined_targets(self, observations: th.Tensor) -> th.Tensor:
+        """
+        eq. 5 unrolled ``horizon`` steps through P and A-target, shape (batch, 1).
+
+        From s_0 = s, s_{k+1} = P(s_k, A-target(s_k) + clipped noise). Each imagined step ends the episode with the
+        probability q_k that P's learned Ŵ gives it; an episode that ends at s_{k+1} is worth G-target(s_{k+1}) there,
+        which eq. 5 regresses to W(s_{k+1}), and one that lasts H steps G-target(s_H)::
+
+            V(s) = sum_{k < H-1} gamma^(k+1) * prod_{j<k} (1 - q_j) * q_k * G'(s_{k+1})
+                   + gamma^H * prod_{j<H-1} (1 - q_j) * G'(s_H)
+
+        A spurious end (q_k > 0 at a general state) only shortens the horizon there: G'(s_{k+1}) is still a valid
+        bootstrap. ``horizon=1`` is gamma * G-target(P(s, A-target(s))), the one-step reading of eq. 5.
+        """
+        obs = observations
+        imagined, special_probs = [], []
+        for _ in range(self.horizon - 1):
+            obs, special_prob = self.predictor.imagine(obs, self._target_actions(obs))
+            imagined.append(obs)
+            special_probs.append(special_prob)
+        imagined.append(self.predictor(obs, self._target_actions(obs)))
+        # G-target of every imagined state in one batched pass: (horizon, batch, 1)
+        values = self.value_net_target(th.cat(imagined)).min(dim=1, keepdim=True).values.reshape(self.horizon, -1, 1)
+        # Probability that the imagined episode ends at step k+1: (1 - q_0) ... (1 - q_{k-1}) q_k, the last step gets the rest
+        ends = th.ones_like(values)
+        if self.horizon > 1:
+            q = th.stack(special_probs)  # (horizon - 1, batch, 1)
+            continuing = th.cumprod(1.0 - q, dim=0)
+            ends[0] = q[0]
+            ends[1:-1] = continuing[:-1] * q[1:]
+            ends[-1] = continuing[-1]
+        discounts = self.gamma ** th.arange(1, self.horizon + 1, device=self.device, dtype=values.dtype)
+        return (discounts.reshape(-1, 1, 1) * ends * values).sum(dim=0)
+
+    def _special_transitions(
+        self, replay_data: StateQuantitySamples, special: th.Tensor
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor]:
+        """
+        The batch's transitions into a special state, and ``target_batch_size`` more into a target state from the
+        whole buffer: observations, actions, next observations and w, with as many rows each.
+        """
+        parts = [(replay_data.observations, replay_data.actions, replay_data.next_observations, replay_data.state_quantities)]
+        parts[0] = tuple(tensor[special] for tensor in parts[0])  # type: ignore[assignment]
+        if self.target_batch_size > 0:
+            targets = self.replay_buffer.sample_targets(self.target_batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            if targets is not None:
+                parts.append((targets.observations, targets.actions, targets.next_observations, targets.state_quantities))
+        return tuple(th.cat(tensors) for tensors in zip(*parts, strict=True))  # type: ignore[return-value]
 
     @staticmethod
     def _special_mask(replay_data: StateQuantitySamples) -> th.Tensor:
@@ -273,18 +358,34 @@ class RFPG(OffPolicyAlgorithm):
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.actor.optimizer, self.value_net.optimizer, self.predictor.optimizer])
 
-        prediction_losses, value_losses, actor_losses = [], [], []
+        prediction_losses, quantity_losses, value_losses, actor_losses = [], [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
-            # Algorithm 1 line 8: take n samples (s, a, s', w) from the experience pool
+            # Algorithm 1 line 8: take n samples (s, a, s', w) from the experience pool, and the extra target transitions
             replay_data: StateQuantitySamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr,assignment]
             observations = replay_data.observations
+            special = self._special_mask(replay_data).squeeze(1)  # (batch,)
+            special_obs, special_actions, special_next_obs, special_w = self._special_transitions(replay_data, special)
 
-            # Optimize the prediction network P, line 11, eq. 7: (s' - P(s, a))^2, in normalised delta units
+            # Optimize the prediction network P, line 11, eq. 7: (s' - P(s, a))^2, in normalised delta units,
+            # and its end-of-episode model Ŵ(s, a) on the episode ends that the buffer holds
             predicted_delta = self.predictor.predict_delta(observations, replay_data.actions)
             prediction_loss = F.mse_loss(
                 predicted_delta, self.predictor.delta_target(observations, replay_data.next_observations)
             )
+            if self.horizon > 1:
+                general_obs, general_actions = observations[~special], replay_data.actions[~special]
+                logits = self.predictor.predict_special_logit(
+                    th.cat([general_obs, special_obs]), th.cat([general_actions, special_actions])
+                )
+                labels = th.cat(
+                    [th.zeros(len(general_obs), 1, device=self.device), th.ones(len(special_obs), 1, device=self.device)]
+                )
+                # Balanced: special steps are rare, and a spurious end costs the value target little (_imagined_targets)
+                pos_weight = th.tensor(len(general_obs) / max(len(special_obs), 1), device=self.device)
+                quantity_loss = F.binary_cross_entropy_with_logits(logits, labels, pos_weight=pos_weight)
+                quantity_losses.append(quantity_loss.item())
+                prediction_loss = prediction_loss + quantity_loss
             prediction_losses.append(prediction_loss.item())
             self.predictor.optimizer.zero_grad()
             prediction_loss.backward()
@@ -293,11 +394,10 @@ class RFPG(OffPolicyAlgorithm):
             with th.no_grad():
                 # eq. 5: general states are regressed to gamma * G-target(p), special states to their own w
                 value_targets = self._value_targets(replay_data)  # (batch, 1)
-                special = self._special_mask(replay_data).squeeze(1)  # (batch,)
 
             # Optimize the value network G, line 9, eq. 6: (target - G)^2 for every value network
-            values = self.value_net(th.cat([observations, replay_data.next_observations[special]]))
-            targets = th.cat([value_targets, replay_data.state_quantities[special]])
+            values = self.value_net(th.cat([observations, special_next_obs]))
+            targets = th.cat([value_targets, special_w])
             value_loss = self._value_loss(values, targets, n_general=batch_size)
             value_losses.append(value_loss.item())
             self.value_net.optimizer.zero_grad()
@@ -330,6 +430,8 @@ class RFPG(OffPolicyAlgorithm):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/prediction_loss", np.mean(prediction_losses))
         self.logger.record("train/value_loss", np.mean(value_losses))
+        if len(quantity_losses) > 0:
+            self.logger.record("train/quantity_loss", np.mean(quantity_losses))
         if len(actor_losses) > 0:
             self.logger.record("train/actor_loss", np.mean(actor_losses))
 

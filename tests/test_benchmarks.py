@@ -57,7 +57,8 @@ def test_hyperparams_files(config):
             assert entry["learning_starts"] == 1000
             assert entry["n_timesteps"] == {LAKE: 20_000, ENV_IDS[1]: 40_000}[env_id]
             assert entry["env_kwargs"]["start"] == "random"
-            assert entry["env_kwargs"].get("reward", "sparse") == ("shaped" if config.startswith("ddpg_shaped") else "sparse")
+            reward = "shaped" if config.startswith("ddpg_shaped") else "goal_distance" if config == "ddpg_goal" else "sparse"
+            assert entry["env_kwargs"].get("reward", "sparse") == reward
         else:
             assert env_id.startswith("RewardFree") and "env_kwargs" not in entry
 
@@ -69,7 +70,8 @@ def test_every_suite_has_its_configs(name):
     assert len(runs) == len({(run.key, run.env_id, run.seed) for run in runs})
     for run in runs:
         assert run.hyperparams == {**suite.SUITES[name].hyperparams, **run.algorithm.params}
-        assert ("--eval-env-kwargs" in run.command(ROOT)) == (run.env_id in suite.LAKES)
+        assert ("--eval-env-kwargs" in run.command(ROOT)) == (run.gym_id in suite.LAKES)
+        assert ("--env-kwargs" in run.command(ROOT)) == (run.env_id in suite.TASKS)
 
 
 def test_rfpg_sampler():
@@ -165,14 +167,17 @@ def test_suite_smoke(tmp_path, capsys):
     summary = (tmp_path / "summary.md").read_text()
     assert "| RFPG | ContinuousFrozenLake-v0 | 400 | 1 |" in summary
     assert "| DDPG (r = w) | ContinuousFrozenLake-v0 | 400 | 1 |" in summary
-    for name in ("learning_curves.png", "value_map.png", f"evaluations/rfpg_{LAKE}_seed0.csv"):
+    # A task: a random lake, trained and evaluated on its own map
+    assert f"| RFPG | {suite.SMOKE_LAKE} | 400 | 1 |" in summary
+    assert "## Per seed" in summary and f"| RFPG | {suite.SMOKE_LAKE} | 0 |" in summary
+    for name in ("learning_curves.png", "value_map.png", "value_maps_per_seed.png", f"evaluations/rfpg_{LAKE}_seed0.csv"):
         assert (tmp_path / name).stat().st_size > 0
     header = (tmp_path / "evaluations" / f"ddpg_{LAKE}_seed0.csv").read_text().splitlines()[0]
     assert header == "timesteps,success_rate,mean_return,std_return,mean_ep_length"
     # A second call finds the runs done and only writes the report again
     capsys.readouterr()
     suite.main(["--suite", "smoke", "--jobs", "2", "--output", str(tmp_path)])
-    assert "2/2 runs already done, 0 to run" in capsys.readouterr().out
+    assert "4/4 runs already done, 0 to run" in capsys.readouterr().out
 
 
 @pytest.mark.slow
@@ -218,3 +223,23 @@ def test_survival_success_is_reaching_the_time_limit(tmp_path):
         successes=np.zeros((2, 2)),
     )
     np.testing.assert_array_equal(suite.load_evaluations(run, tmp_path)["success_rate"], [0.5, 1.0])
+
+
+def test_per_seed_diagnosis(tmp_path):
+    # Where the evaluation episodes ended (r = w: +1 goal, -1 hole, 0 time limit) and the training episodes' success
+    run = next(run for run in suite.plan(suite.SUITES["paper"]) if run.key == "rfpg" and run.env_id == LAKE)
+    folder = run.folder(tmp_path) / run.algorithm.algo / f"{run.env_id}_1"
+    folder.mkdir(parents=True)
+    np.savez(
+        folder / "evaluations.npz",
+        timesteps=np.array([1000, 2000]),
+        results=np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, -1.0, 0.0]]),
+        ep_lengths=np.array([[100] * 4, [20, 20, 5, 100]]),
+        successes=np.array([[0.0] * 4, [1.0, 1.0, 0.0, 0.0]]),
+    )
+    monitor = ['#{"t_start": 0.0, "env_id": "ContinuousFrozenLake-v0"}', "r,l,t,is_success"]
+    monitor += [f"{int(success)},10,{i}.0,{success}" for i, success in enumerate([False] * 150 + [True] * 50)]
+    (folder / "0.monitor.csv").write_text("\n".join(monitor) + "\n")
+    assert suite.training_success(run, tmp_path) == (0.25, 0.5)
+    (row,) = suite.diagnosis_rows({(run.key, run.env_id): [(run, suite.load_evaluations(run, tmp_path))]}, tmp_path)
+    assert row == f"| RFPG | {LAKE} | {run.seed} | 50 | 50 / 25 / 25 | 25 | 50 | not reached |"

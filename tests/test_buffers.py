@@ -175,3 +175,32 @@ def test_terminal_observation_is_stored_as_next_observation():
     samples = buffer._get_samples(np.arange(n_steps))
     special = samples.state_quantities.numpy()[:, 0] != 0
     np.testing.assert_array_equal(samples.dones.numpy()[:, 0].astype(bool), special)
+
+
+@pytest.mark.parametrize("n_envs", [1, 2])
+@pytest.mark.parametrize("optimize_memory_usage", [False, True])
+def test_sample_targets(n_envs, optimize_memory_usage):
+    buffer = make_buffer(n_envs, optimize_memory_usage=optimize_memory_usage, handle_timeout_termination=False)
+    assert buffer.sample_targets(8) is None  # nothing stored yet
+    fill(buffer, 30)
+    samples = buffer.sample_targets(512)
+    assert isinstance(samples, StateQuantitySamples) and len(samples.observations) == 512
+    observations = samples.observations.numpy()
+    step, env_idx = observations[:, 0], observations[:, 1]
+    # Only transitions into a target, every one of them, and with their own next observation
+    assert np.all(samples.state_quantities.numpy() == 1) and np.all(w_of(step, env_idx) == 1)
+    assert len(np.unique(observations, axis=0)) == 10 * n_envs
+    np.testing.assert_array_equal(samples.next_observations.numpy(), observations + ONE_STEP)
+
+
+def test_sample_targets_follows_overwrites():
+    # A buffer of 100 after 130 steps: the first 30 steps are gone, and so are their targets
+    buffer = make_buffer(1)
+    fill(buffer, 30)
+    assert len(buffer.target_indices()) == 10
+    fill(buffer, 100)  # steps 0..99 again, now 30..99 of the first pass are overwritten too
+    fill(buffer, 30)
+    samples = buffer.sample_targets(1000)
+    steps = samples.observations.numpy()[:, 0]
+    expected = {step for step in range(100) if w_of(np.array(step), np.array(0)) == 1}
+    assert set(steps.astype(int)) == expected

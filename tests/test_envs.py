@@ -14,6 +14,7 @@ OPTIONS = [
     {"start": "random"},
     {"reward": "shaped"},
     {"reward": "shaped", "reward_weights": (1.0, 0.5), "reward_norm": 1.0},
+    {"reward": "goal_distance"},
     {"slip_prob": 0.0},
     {"speed": 1.0},
 ]
@@ -123,6 +124,22 @@ def test_shaped_reward_is_eq1():
     assert reward == pytest.approx(-5.7)
 
 
+@pytest.mark.parametrize("terminal_weight", [10.0, 3.0])
+def test_goal_distance_reward(terminal_weight):
+    env = ContinuousFrozenLakeEnv(map_name="4x4", reward="goal_distance", terminal_weight=terminal_weight, slip_prob=0.0)
+    env.reset(seed=0)
+    _, reward, _, _, _ = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    # From (0.8, 0.5) to the goal centre (3.5, 3.5): Euclidean distance sqrt(2.7^2 + 3^2), divided by n = 4
+    assert reward == pytest.approx(-np.hypot(2.7, 3.0) / 4)
+    env.unwrapped.position = np.array([2.9, 3.5])
+    _, reward, terminated, _, _ = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert terminated and reward == pytest.approx(terminal_weight - 0.3 / 4)
+    env.reset(seed=0)
+    env.unwrapped.position = np.array([1.5, 0.9])
+    _, reward, terminated, _, _ = env.step(np.array([0.0, 1.0], dtype=np.float32))  # into the hole at row 1, col 1
+    assert terminated and reward == pytest.approx(-terminal_weight - np.hypot(2.0, 2.3) / 4)
+
+
 def test_random_start_is_on_frozen_cells():
     env = ContinuousFrozenLakeEnv(map_name="8x8", start="random")
     starts = np.array([env.reset(seed=seed)[0] for seed in range(300)])
@@ -146,6 +163,7 @@ def test_random_start_is_on_frozen_cells():
         ({"start": "middle"}, "start"),
         ({"reward": "dense"}, "reward"),
         ({"reward_weights": (1.0,)}, "reward_weights"),
+        ({"terminal_weight": 0.0}, "terminal_weight"),
     ],
 )
 def test_invalid_arguments(kwargs, match):

@@ -45,6 +45,9 @@ OPTIMIZED_NETWORKS = ("actor", "value_net", "predictor")
 
 
 def make_model(env=ENV_ID, **kwargs) -> RFPG:
+    if kwargs.get("value_target") == "sampled":
+        # TD(0) on the sampled s' imagines nothing (refused with horizon > 1, see test_invalid_arguments)
+        kwargs.setdefault("horizon", 1)
     return RFPG("MlpPolicy", env, **{**TINY, **kwargs})
 
 
@@ -325,6 +328,10 @@ NON_DEFAULT_ARGUMENTS = dict(
     n_action_samples=4,
     improvement_coef=0.5,
     policy_delay=3,
+    # value_target="sampled" imagines nothing
+    horizon=1,
+    target_batch_size=4,
+    random_action_repeat=10,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -537,6 +544,10 @@ def test_missing_state_quantity_fails_at_first_step(make_env):
         (dict(replay_buffer_class=ReplayBuffer), "StateQuantityReplayBuffer"),
         (dict(value_target="best", n_action_samples=0), "n_action_samples"),
         (dict(policy_delay=0), "policy_delay"),
+        (dict(horizon=0), "horizon"),
+        (dict(value_target="sampled", horizon=3), "horizon=1"),
+        (dict(target_batch_size=-1), "target_batch_size"),
+        (dict(random_action_repeat=0), "random_action_repeat"),
     ],
 )
 def test_invalid_arguments(kwargs, match):
@@ -577,13 +588,20 @@ def rescaled_env() -> gym.Env:
     return RescaleAction(gym.make(ENV_ID), np.zeros(2, dtype=np.float32), np.full(2, 4.0, dtype=np.float32))
 
 
-def explore(exploration_rate, n_steps: int = 1000) -> tuple[RFPG, np.ndarray, np.ndarray]:
+def explore(exploration_rate, n_steps: int = 1000, random_action_repeat: int = 1) -> tuple[RFPG, np.ndarray, np.ndarray]:
     """
     Collect ``n_steps`` with a frozen action network (no warm-up, no update).
     :return: the model, the buffer actions and whether each was random (it differs from A(s))
     """
     env = rescaled_env()
-    model = make_model(env, exploration_rate=exploration_rate, learning_starts=0, gradient_steps=0, seed=0)
+    model = make_model(
+        env,
+        exploration_rate=exploration_rate,
+        random_action_repeat=random_action_repeat,
+        learning_starts=0,
+        gradient_steps=0,
+        seed=0,
+    )
     model.learn(n_steps)
     buffer = model.replay_buffer
     actions = buffer.actions[: buffer.pos, 0]
@@ -606,13 +624,32 @@ def test_exploration_rate(exploration_rate):
         assert np.all(actions.min(axis=0) < -0.95) and np.all(actions.max(axis=0) > 0.95)
 
 
+@pytest.mark.parametrize("random_action_repeat", [1, 5, 100])
+def test_random_action_repeat(random_action_repeat):
+    # Temporally-extended epsilon-greedy: a random action is held for min(zeta(2), random_action_repeat) steps
+    exploration_rate = 0.2
+    _, actions, is_random = explore(exploration_rate, n_steps=3000, random_action_repeat=random_action_repeat)
+    runs = []  # lengths of the runs of one held random action
+    for step in np.flatnonzero(is_random):
+        if runs and is_random[step - 1] and np.array_equal(actions[step], actions[step - 1]):
+            runs[-1] += 1
+        else:
+            runs.append(1)
+    runs = np.array(runs)
+    assert runs.max() <= random_action_repeat
+    expected_mean = np.minimum(np.random.default_rng(0).zipf(2.0, 100_000), random_action_repeat).mean()
+    assert runs.mean() == pytest.approx(expected_mean, rel=0.25)
+    # Outside a run, each step starts one with probability exploration_rate
+    assert len(runs) / (len(is_random) - is_random.sum() + len(runs)) == pytest.approx(exploration_rate, rel=0.2)
+
+
 def test_exploration_schedule(tmp_path):
     def schedule(progress_remaining: float) -> float:
         return progress_remaining
 
     env = rescaled_env()
     n_steps = 1000
-    model = make_model(env, exploration_rate=schedule, learning_starts=0, gradient_steps=0, seed=0)
+    model = make_model(env, exploration_rate=schedule, random_action_repeat=1, learning_starts=0, gradient_steps=0, seed=0)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     model.learn(n_steps, log_interval=1)
 
@@ -788,3 +825,80 @@ def test_policy_delay(policy_delay):
             "value_net_target": policy_step,
             "predictor": True,
         }
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Imagined value targets (horizon > 1) and the learned end of episode Ŵ
+# ---------------------------------------------------------------------------------------------------------------------
+
+
+def hand_set_model(horizon: int, special_probs: tuple[float, ...]) -> tuple[RFPG, th.Tensor]:
+    """
+    RFPG on a hand-set corridor: P moves x one cell right (x -> x + 1), the step from x ends the episode with
+    probability special_probs[x], and G-target(x) = x / 10 (the minimum of heads x / 10 and x / 10 + 1).
+    """
+    model = make_model(horizon=horizon, gamma=0.5, target_policy_noise=0.0, seed=0)
+    step = th.tensor([1.0, 0.0])
+    probs = th.tensor(special_probs)
+
+    def imagine(obs, actions):
+        return obs + step, probs[obs[:, 0].long()].reshape(-1, 1)
+
+    model.predictor.imagine = imagine
+    model.predictor.forward = lambda obs, actions: obs + step
+    model.value_net_target.forward = lambda obs: th.stack([obs[:, 0] / 10, obs[:, 0] / 10 + 1], dim=1)
+    return model, th.zeros((1, 2))
+
+
+@pytest.mark.parametrize(
+    "horizon, special_probs, expected",
+    [
+        # one step: gamma * G'(s_1)
+        (1, (0.0,), 0.5 * 0.1),
+        # three steps that never end: gamma^3 * G'(s_3)
+        (3, (0.0, 0.0, 0.0), 0.125 * 0.3),
+        # the first step surely ends the episode: gamma * G'(s_1), whatever follows
+        (3, (1.0, 0.0, 0.0), 0.5 * 0.1),
+        # ends at s_1 with 0.25, at s_2 with 0.75 * 0.5, lasts to s_3 with 0.75 * 0.5
+        (3, (0.25, 0.5, 0.0), 0.5 * 0.25 * 0.1 + 0.25 * 0.375 * 0.2 + 0.125 * 0.375 * 0.3),
+        # the last step's own end probability is not used: G'(s_H) is regressed to w at special states
+        (2, (0.0, 1.0), 0.25 * 0.2),
+    ],
+)
+def test_imagined_target_stops_at_special_states(horizon, special_probs, expected):
+    model, observations = hand_set_model(horizon, special_probs)
+    with th.no_grad():
+        target = model._imagined_targets(observations)
+    assert target.shape == (1, 1)
+    assert target.item() == pytest.approx(expected)
+
+
+def test_special_state_model_learns_the_lake():
+    # P's Ŵ(s, a) learns from the buffer which steps end the episode, on held-out transitions of both kinds
+    env = gym.make(ENV_ID, start="random")
+    model = make_model(env, horizon=3, seed=0, learning_starts=4000, batch_size=256, buffer_size=4000)
+    model.learn(4000)  # uniformly random actions, no updates yet
+    for _ in range(4):
+        model.train(gradient_steps=500, batch_size=256)
+    held_out = make_model(env, seed=1, learning_starts=2000, buffer_size=2000)
+    held_out.learn(2000)
+    data = held_out.replay_buffer.sample(2000)
+    with th.no_grad():
+        predicted = model.predictor.predict_special_logit(data.observations, data.actions) > 0
+    special = (data.state_quantities != 0) | (data.dones > 0)
+    assert special.sum() >= 20  # holes and the goal are in the held-out data
+    assert (predicted[special]).float().mean() >= 0.8
+    # Balanced: a spurious end only shortens the imagined horizon, so recall of the special steps comes first
+    assert (~predicted[~special]).float().mean() >= 0.8
+
+
+@pytest.mark.parametrize("value_target", ["predicted", "best"])
+def test_horizon_runs_and_is_deterministic(value_target):
+    def train(seed):
+        model = make_model(seed=seed, horizon=3, value_target=value_target, n_action_samples=4)
+        model.learn(250)
+        return model
+
+    model = train(0)
+    assert nested_equal(train(0).get_parameters(), model.get_parameters())
+    assert all(th.isfinite(param).all() for param in model.predictor.special_net.parameters())
