@@ -33,9 +33,14 @@ NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
-    # RFPG's defaults, one by one: the actor and the targets updated at every step, and the for-loop Adam
+    # RFPG's defaults, one by one: the imagined horizon, the target replay, the actor and the targets updated at every
+    # step, and the for-loop Adam
+    **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
+    "RFPG (target_batch_size=0)": (RFPG, {"target_batch_size": 0}),
     "RFPG (policy_delay=1)": (RFPG, {"policy_delay": 1}),
     "RFPG (unfused Adam)": (RFPG, {"policy_kwargs": {"optimizer_kwargs": {}}}),
+    # Version 0.2's defaults: one-step targets, no target replay, plain epsilon-greedy
+    "RFPG 0.2": (RFPG, {"horizon": 1, "target_batch_size": 0, "random_action_repeat": 1}),
     "DDPG": (DDPG, NOISE),
     # What the fused Adam, RFPG's default, would do for DDPG: not stock, shown for a fair reading of the ratio
     "DDPG (fused Adam)": (DDPG, {**NOISE, "policy_kwargs": {"optimizer_kwargs": {"fused": True}}}),
@@ -78,14 +83,14 @@ def time_gradient_steps(model: OffPolicyAlgorithm, n_steps: int) -> float:
 
 
 def measure(
-    env_id: str, rounds: int, env_steps: int, gradient_steps: int, warmup: int, seed: int = 0
+    env_id: str, rounds: int, env_steps: int, gradient_steps: int, warmup: int, names: list[str], seed: int = 0
 ) -> dict[str, dict[str, list[float]]]:
-    """Per algorithm, the seconds per env step and per gradient step of every round."""
-    models = {name: make_model(name, env_id, warmup, seed) for name in ALGOS}
+    """Per algorithm of ``names``, the seconds per env step and per gradient step of every round."""
+    models = {name: make_model(name, env_id, warmup, seed) for name in names}
     for model in models.values():
         # Random actions, no gradient step: fills the buffer and sets up the logger that train() writes to
         model.learn(warmup)
-    timings: dict[str, dict[str, list[float]]] = {name: {"env": [], "gradient": []} for name in ALGOS}
+    timings: dict[str, dict[str, list[float]]] = {name: {"env": [], "gradient": []} for name in names}
     for round_ in range(rounds):
         for name, model in models.items():
             timings[name]["env"].append(time_env_steps(model, env_steps))
@@ -99,6 +104,7 @@ def measure(
 
 
 def speed_table(timings: dict[str, dict[str, list[float]]], reference: str = "RFPG") -> list[str]:
+    reference = reference if reference in timings else next(iter(timings))
     median = {name: {kind: float(np.median(values)) for kind, values in kinds.items()} for name, kinds in timings.items()}
     lines = [
         f"| algo | ms per env step | ms per gradient step | env step {reference} / algo | gradient step {reference} / algo |",
@@ -120,11 +126,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--gradient-steps", type=int, default=1000, help="timed gradient steps per algorithm and round")
     parser.add_argument("--warmup", type=int, default=1000, help="random steps that fill the buffer (learning_starts)")
     parser.add_argument("--output", type=Path, default=Path(__file__).parent / "results" / "speed.md")
+    parser.add_argument("--algos", nargs="+", default=list(ALGOS), choices=list(ALGOS), help="the rows to measure")
     args = parser.parse_args(argv)
 
     th.set_num_threads(1)
     load_before = os.getloadavg()[0]
-    timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup)
+    timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup, args.algos)
     load_after = os.getloadavg()[0]
     lines = [
         "# Speed: RFPG against stock DDPG, TD3 and SAC",

@@ -12,6 +12,9 @@ folder: a rerun skips it, and redoes a run that was killed or whose settings cha
     python -m benchmarks.suite --suite rewards --jobs 2      # claim (2): DDPG under four reward designs
     python -m benchmarks.suite --suite buffers --jobs 2      # claim (3): small and large experience pools
     python -m benchmarks.suite --suite gym --jobs 2          # reward-free MountainCar and CartPole
+    python -m benchmarks.suite --suite horizon --jobs 2      # both lakes: RFPG against the hand-shaped DDPG
+    python -m benchmarks.suite --suite random_lakes --jobs 2 # 20 unseen generate_random_map lakes
+    python -m benchmarks.suite --suite mountain_car --jobs 2 # RFPG's defaults on MountainCar
     python -m benchmarks.suite --suite quick --n-timesteps 2000 --output /tmp/quick   # a shorter try
     python -m benchmarks.suite --suite quick --report-only   # rewrite the report from the finished runs
 """
@@ -150,7 +153,16 @@ class Suite:
 
 SUITES = {
     # A few minutes on 2 cores: RFPG takes about 7 ms per step, DDPG about 3 ms
-    "quick": Suite(("rfpg", "ddpg"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
+    "quick": Suite(("rfpg", "ddpg", "ddpg_goal"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
+    # Both lakes, paper protocol: RFPG against the baseline to beat, DDPG with a practitioner's hand-shaped reward
+    "horizon": Suite(
+        ("rfpg", "ddpg_goal"),
+        (LAKE4, LAKE8),
+        (0, 1, 2, 3, 4),
+        {LAKE4: 20_000, LAKE8: 40_000},
+        n_evaluations=20,
+        eval_episodes=50,
+    ),
     "paper": Suite(
         ("rfpg", "ddpg", "ddpg_goal", "ddpg_shaped", "td3", "sac"),
         (LAKE4, LAKE8),
@@ -191,9 +203,13 @@ SUITES = {
         ("rfpg", "ddpg_goal"),
         tuple(RANDOM_LAKES),
         (0,),
-        {name: 30_000 if task.env_kwargs["size"] == 6 else 40_000 for name, task in RANDOM_LAKES.items()},
+        {name: 20_000 if task.env_kwargs["size"] == 6 else 30_000 for name, task in RANDOM_LAKES.items()},
         n_evaluations=10,
         eval_episodes=50,
+    ),
+    # MountainCar with RFPG's defaults (no per-env noise or gamma), against DDPG with the zoo's tuned exploration
+    "mountain_car": Suite(
+        ("rfpg", "ddpg_ou"), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10
     ),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
     # For the tests: every code path in seconds, with learning switched on early

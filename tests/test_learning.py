@@ -1,8 +1,10 @@
-"""Learning checks: RFPG must actually solve the 4x4 lake, with no reward.
+"""Learning checks: RFPG must actually solve the lakes, with no reward.
 
-``test_learns_the_lake`` is CI-sized (7,500 steps, about 30 s on one core): it fails if learning is broken.
-With the defaults, seed 0 is at 94 % after 7,500 steps (`benchmarks/results/ablation/default.json`).
-The slow test runs the benchmark protocol on two more seeds.
+``test_learns_the_lake`` is CI-sized (7,500 steps on the 4x4 lake): it fails if learning is broken.
+``test_learns_the_long_lake`` is the long-horizon check: on the 8x8 lake the start is about 50 steps from the goal,
+and with the defaults (imagined value targets over ``horizon=5`` steps) seed 4 is at 100 % after 5,000 steps, where
+one-step targets (``horizon=1``) are still at 0 % (`benchmarks/results/ablation_long_horizon/`).
+The slow tests run the benchmark protocol on more seeds.
 """
 
 import gymnasium as gym
@@ -11,10 +13,12 @@ import pytest
 import sb3_rfpg_envs  # noqa: F401
 from sb3_rfpg import RFPG
 
+LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
 
-def success_rate(model: RFPG, n_episodes: int = 20) -> float:
+
+def success_rate(model: RFPG, env_id: str = LAKE4, n_episodes: int = 20) -> float:
     """Success of the deterministic policy from the fixed start, with the 10 % slip."""
-    env = gym.make("ContinuousFrozenLake-v0")
+    env = gym.make(env_id)
     successes = 0
     for episode in range(n_episodes):
         obs, _ = env.reset(seed=1000 + episode)
@@ -25,8 +29,8 @@ def success_rate(model: RFPG, n_episodes: int = 20) -> float:
     return successes / n_episodes
 
 
-def train(seed: int, n_steps: int, **kwargs) -> RFPG:
-    model = RFPG("MlpPolicy", gym.make("ContinuousFrozenLake-v0", start="random"), seed=seed, **kwargs)
+def train(seed: int, n_steps: int, env_id: str = LAKE4, **kwargs) -> RFPG:
+    model = RFPG("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **kwargs)
     return model.learn(n_steps)
 
 
@@ -39,7 +43,22 @@ def test_broken_value_propagation_does_not_learn():
     assert success_rate(train(seed=0, n_steps=3_000, gamma=0.0)) < 0.5
 
 
+def test_learns_the_long_lake():
+    assert success_rate(train(seed=4, n_steps=5_000, env_id=LAKE8), env_id=LAKE8) >= 0.8
+
+
+def test_one_step_targets_are_too_slow_for_the_long_lake():
+    # The check above can fail: with one-step value targets the goal's value has not reached the start by then
+    assert success_rate(train(seed=4, n_steps=5_000, env_id=LAKE8, horizon=1), env_id=LAKE8) < 0.5
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_learns_the_lake_benchmark_protocol(seed):
     assert success_rate(train(seed=seed, n_steps=20_000), n_episodes=50) >= 0.9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 3])
+def test_learns_the_long_lake_benchmark_protocol(seed):
+    assert success_rate(train(seed=seed, n_steps=10_000, env_id=LAKE8), env_id=LAKE8, n_episodes=50) >= 0.9
