@@ -164,7 +164,7 @@ SUITES = {
         eval_episodes=50,
     ),
     "paper": Suite(
-        ("rfpg", "ddpg", "ddpg_goal", "ddpg_shaped", "td3", "sac"),
+        ("rfpg", "ddpg", "ddpg_shaped", "td3", "sac"),
         (LAKE4, LAKE8),
         (0, 1, 2, 3, 4),
         {LAKE4: 20_000, LAKE8: 40_000},
@@ -207,9 +207,9 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=50,
     ),
-    # MountainCar with RFPG's defaults (no per-env noise or gamma), against DDPG with the zoo's tuned exploration
+    # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
     "mountain_car": Suite(
-        ("rfpg", "ddpg_ou"), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10
+        ("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10
     ),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
     # For the tests: every code path in seconds, with learning switched on early

@@ -70,7 +70,7 @@ class RFPG(OffPolicyAlgorithm):
         does. The default 2 learns as well (docs/algorithm.md) and takes a fifth less time per gradient step
     :param horizon: number of steps H that the value target of a general state imagines through P and A-target
         before it bootstraps from G-target (model-based value expansion); imagined episodes end where the
-        prediction network's learned state quantity Ŵ says so. 1 is the one-step target of eq. 5
+        prediction network's learned end-of-episode model Ŵ says so. 1 is the one-step target of eq. 5
     :param target_batch_size: number of transitions into a target state (w = +1), drawn from all that the buffer
         holds, added to each batch's special states: the value loss (eq. 6) and P's Ŵ then see the rarest states
         at every step, not only in the few batches that happen to hold one; 0 disables it
@@ -236,7 +236,7 @@ class RFPG(OffPolicyAlgorithm):
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
         if len(self._repeats_left) != n_envs:
             self._repeats_left = np.zeros(n_envs, dtype=np.int64)
-            self._repeated_action = np.zeros((n_envs, *self.action_space.shape), dtype=self.action_space.dtype)
+            self._repeated_action = np.zeros((n_envs, get_action_dim(self.action_space)), dtype=self.action_space.dtype)
         start = (self._repeats_left == 0) & (np.random.random(n_envs) < self.current_exploration_rate)
         if start.any():
             self._repeated_action[start] = np.array([self.action_space.sample() for _ in range(int(start.sum()))])
@@ -316,13 +316,15 @@ class RFPG(OffPolicyAlgorithm):
         The batch's transitions into a special state, and ``target_batch_size`` more into a target state from the
         whole buffer: observations, actions, next observations and w, with as many rows each.
         """
-        parts = [(replay_data.observations, replay_data.actions, replay_data.next_observations, replay_data.state_quantities)]
-        parts[0] = tuple(tensor[special] for tensor in parts[0])  # type: ignore[assignment]
+        obs, actions = replay_data.observations[special], replay_data.actions[special]
+        next_obs, state_quantities = replay_data.next_observations[special], replay_data.state_quantities[special]
         if self.target_batch_size > 0:
             targets = self.replay_buffer.sample_targets(self.target_batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
             if targets is not None:
-                parts.append((targets.observations, targets.actions, targets.next_observations, targets.state_quantities))
-        return tuple(th.cat(tensors) for tensors in zip(*parts, strict=True))  # type: ignore[return-value]
+                obs, actions = th.cat([obs, targets.observations]), th.cat([actions, targets.actions])
+                next_obs = th.cat([next_obs, targets.next_observations])
+                state_quantities = th.cat([state_quantities, targets.state_quantities])
+        return obs, actions, next_obs, state_quantities
 
     @staticmethod
     def _special_mask(replay_data: StateQuantitySamples) -> th.Tensor:
@@ -358,7 +360,7 @@ class RFPG(OffPolicyAlgorithm):
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.actor.optimizer, self.value_net.optimizer, self.predictor.optimizer])
 
-        prediction_losses, quantity_losses, value_losses, actor_losses = [], [], [], []
+        prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
             # Algorithm 1 line 8: take n samples (s, a, s', w) from the experience pool, and the extra target transitions
@@ -383,9 +385,9 @@ class RFPG(OffPolicyAlgorithm):
                 )
                 # Balanced: special steps are rare, and a spurious end costs the value target little (_imagined_targets)
                 pos_weight = th.tensor(len(general_obs) / max(len(special_obs), 1), device=self.device)
-                quantity_loss = F.binary_cross_entropy_with_logits(logits, labels, pos_weight=pos_weight)
-                quantity_losses.append(quantity_loss.item())
-                prediction_loss = prediction_loss + quantity_loss
+                special_loss = F.binary_cross_entropy_with_logits(logits, labels, pos_weight=pos_weight)
+                special_losses.append(special_loss.item())
+                prediction_loss = prediction_loss + special_loss
             prediction_losses.append(prediction_loss.item())
             self.predictor.optimizer.zero_grad()
             prediction_loss.backward()
@@ -430,8 +432,8 @@ class RFPG(OffPolicyAlgorithm):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/prediction_loss", np.mean(prediction_losses))
         self.logger.record("train/value_loss", np.mean(value_losses))
-        if len(quantity_losses) > 0:
-            self.logger.record("train/quantity_loss", np.mean(quantity_losses))
+        if len(special_losses) > 0:
+            self.logger.record("train/special_loss", np.mean(special_losses))
         if len(actor_losses) > 0:
             self.logger.record("train/actor_loss", np.mean(actor_losses))
 
@@ -452,6 +454,24 @@ class RFPG(OffPolicyAlgorithm):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+    def set_parameters(
+        self,
+        load_path_or_dict: str | dict[str, Any],
+        exact_match: bool = True,
+        device: th.device | str = "auto",
+    ) -> None:
+        try:
+            super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
+        except RuntimeError as error:
+            if "predictor.special_net" not in str(error):
+                raise
+            # A RuntimeError, as load_state_dict's: SB3's load() reads a ValueError as a DQN file of SB3 < 2.4
+            raise RuntimeError(
+                "These parameters were saved by sb3-rfpg 0.2 or older, whose prediction network has no end-of-episode "
+                "model (predictor.special_net, new in 0.3 for horizon > 1). Load the model with the version that saved "
+                "it (pip install 'sb3-rfpg<0.3'), or train it again with this one."
+            ) from error
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "actor_target", "value_net", "value_net_target", "predictor"]

@@ -1,5 +1,6 @@
 import csv
 import inspect
+import io
 import math
 import zipfile
 from copy import deepcopy
@@ -174,6 +175,7 @@ def test_logged_keys(tmp_path):
         "train/prediction_loss",
         "train/value_loss",
         "train/actor_loss",
+        "train/special_loss",
         "train/n_updates",
         "rollout/exploration_rate",
     ):
@@ -576,6 +578,24 @@ def test_corrupt_model_file(tmp_path):
             out.writestr(name, b"\x00\xff garbage" if name == "data" else archive.read(name))
     with pytest.raises(UnicodeDecodeError):
         RFPG.load(tmp_path / "bad_data.zip")
+
+
+def test_model_of_an_older_version(tmp_path):
+    # A model saved by sb3-rfpg 0.2 has no end-of-episode model in its prediction network
+    make_model(seed=0).save(tmp_path / "rfpg.zip")
+    with zipfile.ZipFile(tmp_path / "rfpg.zip") as archive, zipfile.ZipFile(tmp_path / "old.zip", "w") as out:
+        for name in archive.namelist():
+            data = archive.read(name)
+            if name == "policy.pth":
+                state = th.load(io.BytesIO(data), weights_only=True)
+                buffer = io.BytesIO()
+                th.save({key: value for key, value in state.items() if ".special_net." not in key}, buffer)
+                data = buffer.getvalue()
+            out.writestr(name, data)
+    before = (tmp_path / "old.zip").read_bytes()
+    with pytest.raises(RuntimeError, match=r"saved by sb3-rfpg 0\.2 or older.*sb3-rfpg<0\.3"):
+        RFPG.load(tmp_path / "old.zip")
+    assert (tmp_path / "old.zip").read_bytes() == before
 
 
 # ---------------------------------------------------------------------------------------------------------------------
