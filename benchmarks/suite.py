@@ -208,9 +208,7 @@ SUITES = {
         eval_episodes=50,
     ),
     # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
-    "mountain_car": Suite(
-        ("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10
-    ),
+    "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(
@@ -555,12 +553,12 @@ def diagnosis_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.n
                 continue
             with np.load(folder / "evaluations.npz") as data:
                 last = data["results"][-1]
-            goal, hole = 100 * float((last > 0.5).mean()), 100 * float((last < -0.5).mean())
+            goal, hole, timeout = (100 * float(ended.mean()) for ended in (last > 0.5, last < -0.5, np.abs(last) <= 0.5))
             overall, recent = training_success(run, output)
             to_success = steps_to_success(evaluation["timesteps"], evaluation["success_rate"])
             rows.append(
                 f"| {ALGORITHMS[key].label} | {env_id} | {run.seed} | {100 * evaluation['success_rate'][-1]:.0f} | "
-                f"{goal:.0f} / {hole:.0f} / {100 - goal - hole:.0f} | {100 * overall:.0f} | {100 * recent:.0f} | "
+                f"{goal:.0f} / {hole:.0f} / {timeout:.0f} | {100 * overall:.0f} | {100 * recent:.0f} | "
                 f"{f'{to_success:.0f}' if np.isfinite(to_success) else 'not reached'} |"
             )
     return rows

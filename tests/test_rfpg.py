@@ -777,14 +777,15 @@ def test_net_arch_list():
     # Hidden layers, then the output: an action (2), one value per head, a predicted observation (2)
     assert layer_sizes(model.actor) == layer_sizes(model.actor_target) == [16, 8, 2]
     assert layer_sizes(model.value_net) == layer_sizes(model.value_net_target) == [16, 8, 1, 16, 8, 1]
-    assert layer_sizes(model.predictor) == [16, 8, 2]
+    # P: the predicted change of the observation (2), then the end-of-episode model Ŵ (1 logit)
+    assert layer_sizes(model.predictor) == [16, 8, 2, 16, 8, 1]
 
 
 def test_net_arch_dict():
     model = make_model(policy_kwargs=dict(net_arch=dict(pi=[8], vf=[12, 12], pn=[20, 20, 20]), n_values=3))
     assert layer_sizes(model.actor) == layer_sizes(model.actor_target) == [8, 2]
     assert layer_sizes(model.value_net) == layer_sizes(model.value_net_target) == [12, 12, 1] * 3
-    assert layer_sizes(model.predictor) == [20, 20, 20, 2]
+    assert layer_sizes(model.predictor) == [20, 20, 20, 2, 20, 20, 20, 1]
     model.learn(150)
 
 
@@ -894,22 +895,23 @@ def test_imagined_target_stops_at_special_states(horizon, special_probs, expecte
 
 
 def test_special_state_model_learns_the_lake():
-    # P's Ŵ(s, a) learns from the buffer which steps end the episode, on held-out transitions of both kinds
+    # P's Ŵ(s, a) learns from the buffer which steps end the episode, with the benchmark's networks: on held-out
+    # transitions it finds 81 % of the steps into a hole and all the steps into the goal, and keeps 97 % of the others
     env = gym.make(ENV_ID, start="random")
-    model = make_model(env, horizon=3, seed=0, learning_starts=4000, batch_size=256, buffer_size=4000)
+    kwargs = dict(policy_kwargs=dict(net_arch=[64, 64]), batch_size=256, horizon=3)
+    model = make_model(env, seed=0, learning_starts=4000, buffer_size=4000, **kwargs)
     model.learn(4000)  # uniformly random actions, no updates yet
-    for _ in range(4):
-        model.train(gradient_steps=500, batch_size=256)
+    model.train(gradient_steps=2000, batch_size=256)
     held_out = make_model(env, seed=1, learning_starts=2000, buffer_size=2000)
     held_out.learn(2000)
     data = held_out.replay_buffer.sample(2000)
     with th.no_grad():
-        predicted = model.predictor.predict_special_logit(data.observations, data.actions) > 0
-    special = (data.state_quantities != 0) | (data.dones > 0)
-    assert special.sum() >= 20  # holes and the goal are in the held-out data
-    assert (predicted[special]).float().mean() >= 0.8
-    # Balanced: a spurious end only shortens the imagined horizon, so recall of the special steps comes first
-    assert (~predicted[~special]).float().mean() >= 0.8
+        predicted = (model.predictor.predict_special_logit(data.observations, data.actions) > 0).squeeze(1)
+    w, done = data.state_quantities.squeeze(1), data.dones.squeeze(1) > 0
+    assert (w < 0).sum() >= 20 and (w > 0).sum() >= 5  # holes and the goal are in the held-out data
+    assert predicted[w < 0].float().mean() >= 0.75
+    assert predicted[w > 0].float().mean() >= 0.9
+    assert (~predicted[(w == 0) & ~done]).float().mean() >= 0.9
 
 
 @pytest.mark.parametrize("value_target", ["predicted", "best"])
