@@ -42,6 +42,9 @@ ROOT = Path(__file__).parent.parent
 RESULTS = Path(__file__).parent / "results"
 LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
 SUCCESS_THRESHOLD = 0.9
+# The widest row of learning-curve panels; the value maps show the first MAX_VALUE_MAPS lakes
+MAX_PLOT_COLUMNS = 5
+MAX_VALUE_MAPS = 4
 BOOTSTRAP_REPS = 2000
 
 
@@ -594,29 +597,40 @@ def plot_learning_curves(
     from scipy import stats
 
     env_ids = list(dict.fromkeys(env_id for _, env_id in results))
-    figure, axes = plt.subplots(2, len(env_ids), figsize=(5.5 * len(env_ids), 7), squeeze=False, sharex="col")
+    # One column per env, at most MAX_PLOT_COLUMNS to a row of (success, return) panels
+    n_cols = min(len(env_ids), MAX_PLOT_COLUMNS)
+    n_blocks = -(-len(env_ids) // n_cols)
+    figure, axes = plt.subplots(2 * n_blocks, n_cols, figsize=(5.5 * n_cols, 7 * n_blocks), squeeze=False)
+    for axis in axes.ravel():
+        axis.set_axis_off()  # the panels of an env are switched on below
+
+    def panels(env_id: str):
+        """The success and the return panel of an env."""
+        block, column = divmod(env_ids.index(env_id), n_cols)
+        return axes[2 * block, column], axes[2 * block + 1, column]
+
     for (key, env_id), runs in results.items():
-        column = env_ids.index(env_id)
-        for row, (metric, scale) in enumerate((("success_rate", 100.0), ("mean_return", 1.0))):
+        for axis, (metric, scale) in zip(panels(env_id), (("success_rate", 100.0), ("mean_return", 1.0)), strict=True):
             timesteps, values = _curves([evaluation for _, evaluation in runs], metric)
             values = scale * values
             mean = values.mean(axis=0)
-            (line,) = axes[row, column].plot(timesteps, mean, label=ALGORITHMS[key].label)
+            (line,) = axis.plot(timesteps, mean, label=ALGORITHMS[key].label)
             if len(values) > 1:
                 half_width = stats.t.ppf(0.975, len(values) - 1) * values.std(axis=0, ddof=1) / np.sqrt(len(values))
-                axes[row, column].fill_between(
-                    timesteps, mean - half_width, mean + half_width, alpha=0.2, color=line.get_color()
-                )
-    for column, env_id in enumerate(env_ids):
-        axes[0, column].set_title(env_id)
-        axes[0, column].set_ylabel("success rate from the fixed start (%)" if lakes else "success rate (%)")
-        axes[0, column].set_ylim(-2, 102)
-        axes[1, column].set_ylabel("average return (r = w)" if lakes else "average return (the env's reward)")
+                axis.fill_between(timesteps, mean - half_width, mean + half_width, alpha=0.2, color=line.get_color())
+    for env_id in env_ids:
+        success_axis, return_axis = panels(env_id)
+        success_axis.set_axis_on()
+        return_axis.set_axis_on()
+        success_axis.set_title(env_id)
+        success_axis.set_ylabel("success rate from the fixed start (%)" if lakes else "success rate (%)")
+        success_axis.set_ylim(-2, 102)
+        return_axis.set_ylabel("average return (r = w)" if lakes else "average return (the env's reward)")
         if lakes:
-            axes[1, column].set_ylim(-1.05, 1.05)
-        axes[1, column].set_xlabel("env steps")
-        for row in range(2):
-            axes[row, column].grid(alpha=0.3)
+            return_axis.set_ylim(-1.05, 1.05)
+        return_axis.set_xlabel("env steps")
+        for axis in (success_axis, return_axis):
+            axis.grid(alpha=0.3)
     axes[0, 0].legend(loc="best")
     figure.suptitle("Mean over seeds, 95 % band")
     figure.tight_layout()
@@ -688,6 +702,7 @@ def plot_value_maps(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.
     import matplotlib.pyplot as plt
 
     maps = [(env_id, runs[0][0]) for (key, env_id), runs in results.items() if key == "rfpg" and runs[0][0].gym_id in LAKES]
+    maps = maps[:MAX_VALUE_MAPS]
     if not maps:
         return False
     figure, axes = plt.subplots(len(maps), 2, figsize=(11, 5 * len(maps)), squeeze=False)
