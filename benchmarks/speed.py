@@ -37,6 +37,7 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     # step, and the for-loop Adam
     **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
     "RFPG (target_batch_size=0)": (RFPG, {"target_batch_size": 0}),
+    "RFPG (n_action_samples=16)": (RFPG, {"n_action_samples": 16}),
     "RFPG (policy_delay=1)": (RFPG, {"policy_delay": 1}),
     "RFPG (unfused Adam)": (RFPG, {"policy_kwargs": {"optimizer_kwargs": {}}}),
     # Version 0.2's defaults: one-step targets, no target replay, plain epsilon-greedy

@@ -177,6 +177,14 @@ class PredictionNet(BaseModel):
     def _inputs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         return th.cat([self.extract_features(obs, self.features_extractor), actions], dim=1)
 
+    def predict(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """
+        The predicted (s' - s) / half_width and Ŵ(s, a), shapes (batch, obs_dim) and (batch, 1); the features of s are
+        extracted once for both networks.
+        """
+        inputs = self._inputs(obs, actions)
+        return self.delta_net(inputs), self.special_net(inputs)
+
     def predict_delta(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """:return: the predicted (s' - s) / half_width, shape (batch, obs_dim)"""
         return self.delta_net(self._inputs(obs, actions))
@@ -200,12 +208,9 @@ class PredictionNet(BaseModel):
         return self.next_observation(obs, self.predict_delta(obs, actions))
 
     def imagine(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """
-        One imagined step: p = P(s, a) and the probability that p is special, shapes (batch, *obs_shape) and
-        (batch, 1). The features of s are extracted once for both networks.
-        """
-        inputs = self._inputs(obs, actions)
-        return self.next_observation(obs, self.delta_net(inputs)), th.sigmoid(self.special_net(inputs))
+        """One imagined step: p = P(s, a) and the probability that p is special, shapes (batch, *obs_shape) and (batch, 1)."""
+        predicted_delta, special_logit = self.predict(obs, actions)
+        return self.next_observation(obs, predicted_delta), th.sigmoid(special_logit)
 
 
 class RFPGPolicy(BasePolicy):

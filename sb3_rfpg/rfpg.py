@@ -65,6 +65,8 @@ class RFPG(OffPolicyAlgorithm):
         policy-improvement term of the actor loss (and in the ``"best"`` value target); 0 (default) disables the
         term: the actor loss is eq. 4 alone
     :param improvement_coef: weight of the policy-improvement term
+    :param improvement_batch_size: number of the batch's states that the policy-improvement term samples actions
+        for (the first ones: the batch is drawn at random); None uses the whole batch
     :param policy_delay: the action network and both targets are updated once every ``policy_delay`` gradient
         steps, P and G at every step (TD3's delayed policy updates); 1 updates all at every step, as Algorithm 1
         does. The default 2 learns as well (docs/algorithm.md) and takes a fifth less time per gradient step
@@ -120,6 +122,7 @@ class RFPG(OffPolicyAlgorithm):
         target_noise_clip: float = 0.5,
         n_action_samples: int = 0,
         improvement_coef: float = 1.0,
+        improvement_batch_size: int | None = None,
         policy_delay: int = 2,
         horizon: int = 5,
         target_batch_size: int = 16,
@@ -154,6 +157,8 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"horizon must be a positive number of imagined steps, got {horizon}")
         if value_target == "sampled" and horizon > 1:
             raise ValueError("value_target='sampled' bootstraps from the sampled s' and imagines nothing: use horizon=1")
+        if improvement_batch_size is not None and improvement_batch_size < 1:
+            raise ValueError(f"improvement_batch_size must be a number of states >= 1 or None, got {improvement_batch_size}")
         if value_target == "best" and n_action_samples < 1:
             raise ValueError("value_target='best' compares sampled actions: set n_action_samples >= 1")
         super().__init__(
@@ -187,6 +192,7 @@ class RFPG(OffPolicyAlgorithm):
         self.target_noise_clip = target_noise_clip
         self.n_action_samples = n_action_samples
         self.improvement_coef = improvement_coef
+        self.improvement_batch_size = improvement_batch_size
         self.policy_delay = policy_delay
         self.horizon = horizon
         self.target_batch_size = target_batch_size
@@ -309,22 +315,11 @@ class RFPG(OffPolicyAlgorithm):
         discounts = self.gamma ** th.arange(1, self.horizon + 1, device=self.device, dtype=values.dtype)
         return (discounts.reshape(-1, 1, 1) * ends * values).sum(dim=0)
 
-    def _special_transitions(
-        self, replay_data: StateQuantitySamples, special: th.Tensor
-    ) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor]:
-        """
-        The batch's transitions into a special state, and ``target_batch_size`` more into a target state from the
-        whole buffer: observations, actions, next observations and w, with as many rows each.
-        """
-        obs, actions = replay_data.observations[special], replay_data.actions[special]
-        next_obs, state_quantities = replay_data.next_observations[special], replay_data.state_quantities[special]
-        if self.target_batch_size > 0:
-            targets = self.replay_buffer.sample_targets(self.target_batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            if targets is not None:
-                obs, actions = th.cat([obs, targets.observations]), th.cat([actions, targets.actions])
-                next_obs = th.cat([next_obs, targets.next_observations])
-                state_quantities = th.cat([state_quantities, targets.state_quantities])
-        return obs, actions, next_obs, state_quantities
+    def _target_transitions(self) -> StateQuantitySamples | None:
+        """``target_batch_size`` transitions into a target state, drawn from all that the buffer holds (None if none)."""
+        if self.target_batch_size == 0:
+            return None
+        return self.replay_buffer.sample_targets(self.target_batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
 
     @staticmethod
     def _special_mask(replay_data: StateQuantitySamples) -> th.Tensor:
@@ -365,27 +360,35 @@ class RFPG(OffPolicyAlgorithm):
             self._n_updates += 1
             # Algorithm 1 line 8: take n samples (s, a, s', w) from the experience pool, and the extra target transitions
             replay_data: StateQuantitySamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr,assignment]
-            observations = replay_data.observations
-            special = self._special_mask(replay_data).squeeze(1)  # (batch,)
-            special_obs, special_actions, special_next_obs, special_w = self._special_transitions(replay_data, special)
+            observations, actions = replay_data.observations, replay_data.actions
+            special = self._special_mask(replay_data)  # (batch, 1)
+            # The special states of eq. 6: the batch's special next states and the target transitions
+            special_next_obs = replay_data.next_observations[special.squeeze(1)]
+            special_w = replay_data.state_quantities[special.squeeze(1)]
+            model_obs, model_actions, special_labels = observations, actions, special.float()
+            into_targets = self._target_transitions()
+            if into_targets is not None:
+                special_next_obs = th.cat([special_next_obs, into_targets.next_observations])
+                special_w = th.cat([special_w, into_targets.state_quantities])
+                model_obs = th.cat([observations, into_targets.observations])
+                model_actions = th.cat([actions, into_targets.actions])
+                special_labels = th.cat([special_labels, th.ones_like(into_targets.state_quantities)])
 
-            # Optimize the prediction network P, line 11, eq. 7: (s' - P(s, a))^2, in normalised delta units,
-            # and its end-of-episode model Ŵ(s, a) on the episode ends that the buffer holds
-            predicted_delta = self.predictor.predict_delta(observations, replay_data.actions)
+            # Optimize the prediction network P, line 11, eq. 7: (s' - P(s, a))^2 over the batch, in normalised delta
+            # units, and with horizon > 1 its end-of-episode model Ŵ(s, a) on the batch and the target transitions
+            if self.horizon > 1:
+                predicted_delta, special_logits = self.predictor.predict(model_obs, model_actions)
+                predicted_delta = predicted_delta[:batch_size]
+            else:
+                predicted_delta = self.predictor.predict_delta(observations, actions)
             prediction_loss = F.mse_loss(
                 predicted_delta, self.predictor.delta_target(observations, replay_data.next_observations)
             )
             if self.horizon > 1:
-                general_obs, general_actions = observations[~special], replay_data.actions[~special]
-                logits = self.predictor.predict_special_logit(
-                    th.cat([general_obs, special_obs]), th.cat([general_actions, special_actions])
-                )
-                labels = th.cat(
-                    [th.zeros(len(general_obs), 1, device=self.device), th.ones(len(special_obs), 1, device=self.device)]
-                )
                 # Balanced: special steps are rare, and a spurious end costs the value target little (_imagined_targets)
-                pos_weight = th.tensor(len(general_obs) / max(len(special_obs), 1), device=self.device)
-                special_loss = F.binary_cross_entropy_with_logits(logits, labels, pos_weight=pos_weight)
+                n_special = special_labels.sum()
+                pos_weight = (len(special_labels) - n_special) / n_special.clamp(min=1.0)
+                special_loss = F.binary_cross_entropy_with_logits(special_logits, special_labels, pos_weight=pos_weight)
                 special_losses.append(special_loss.item())
                 prediction_loss = prediction_loss + special_loss
             prediction_losses.append(prediction_loss.item())
@@ -410,15 +413,19 @@ class RFPG(OffPolicyAlgorithm):
             if self._n_updates % self.policy_delay == 0:
                 # Optimize the action network A, line 10, eq. 4: -G(P(s, A(s))); the gradient flows through P and G,
                 # but only A's parameters receive it
-                actions = self.actor(observations)
-                action_values = self.value_net(self.predictor(observations, actions)).min(dim=1, keepdim=True).values
+                policy_actions = self.actor(observations)
+                action_values = self.value_net(self.predictor(observations, policy_actions)).min(dim=1, keepdim=True).values
                 actor_loss = -action_values.mean()
                 if self.n_action_samples > 0:
                     # Policy improvement: pull A(s) towards a sampled action that G(P(s, .)) rates higher
+                    n_improved = self.improvement_batch_size or batch_size
                     with th.no_grad():
-                        improvement_actions, improvement_values = self._best_sampled_actions(observations, self.value_net)
-                    better = (improvement_values > action_values.detach()).float()
-                    improvement_loss = (better * (actions - improvement_actions) ** 2).sum(dim=1, keepdim=True).mean()
+                        improvement_actions, improvement_values = self._best_sampled_actions(
+                            observations[:n_improved], self.value_net
+                        )
+                    better = (improvement_values > action_values[:n_improved].detach()).float()
+                    distances = ((policy_actions[:n_improved] - improvement_actions) ** 2).sum(dim=1, keepdim=True)
+                    improvement_loss = (better * distances).mean()
                     actor_loss = actor_loss + self.improvement_coef * improvement_loss
                 actor_losses.append(actor_loss.item())
                 self.actor.optimizer.zero_grad()

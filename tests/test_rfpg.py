@@ -550,6 +550,7 @@ def test_missing_state_quantity_fails_at_first_step(make_env):
         (dict(value_target="sampled", horizon=3), "horizon=1"),
         (dict(target_batch_size=-1), "target_batch_size"),
         (dict(random_action_repeat=0), "random_action_repeat"),
+        (dict(n_action_samples=4, improvement_batch_size=0), "improvement_batch_size"),
     ],
 )
 def test_invalid_arguments(kwargs, match):
@@ -892,6 +893,19 @@ def test_imagined_target_stops_at_special_states(horizon, special_probs, expecte
         target = model._imagined_targets(observations)
     assert target.shape == (1, 1)
     assert target.item() == pytest.approx(expected)
+
+
+def test_improvement_batch_size():
+    # The improvement term samples actions for the first improvement_batch_size states of each batch: the whole
+    # batch is the same as None, fewer states change the actor's update
+    def actor_after(**kwargs):
+        model = make_model(seed=0, n_action_samples=4, policy_delay=1, **kwargs)
+        model.learn(150)
+        return parameters_to_vector(model.actor.parameters()).detach()
+
+    whole_batch = actor_after()
+    assert th.equal(actor_after(improvement_batch_size=TINY["batch_size"]), whole_batch)
+    assert not th.equal(actor_after(improvement_batch_size=4), whole_batch)
 
 
 def test_special_state_model_learns_the_lake():
