@@ -12,20 +12,43 @@ The configs train from random starts (``env_kwargs: {start: random}``). The zoo 
 expressions: strings need inner quotes. Hyperparameter search (``-optimize``) samples RFPG's gamma,
 learning_rate, batch_size, tau, exploration_rate and net_arch (``benchmarks.zoo.sample_rfpg_params``);
 workers share a study through ``--storage path.log`` (an Optuna journal file) and ``--study-name``.
+
+Without ``-conf``, the config is this project's ``benchmarks/hyperparams/<algo>.yml`` when it has an entry for the
+env (RFPG on any of our ids, DDPG, TD3 and SAC on the lakes), else the zoo's own, as for ``--algo ppo --env CartPole-v1``.
 """
 
+import argparse
+import sys
 from collections.abc import Sequence
 
+import yaml
 from rl_zoo3.train import train
 
-from benchmarks.zoo import run_with_argv
+from benchmarks.zoo import HYPERPARAMS, run_with_argv
+
+
+def with_default_config(argv: Sequence[str]) -> list[str]:
+    """
+    ``argv`` with ``-conf benchmarks/hyperparams/<algo>.yml`` added when it sets no config and that file has an entry
+    for the env; unchanged otherwise.
+    """
+    args = list(argv)
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--env", default="CartPole-v1")
+    parser.add_argument("-conf", "--conf-file", default=None)
+    known, _ = parser.parse_known_args(args)
+    config = HYPERPARAMS / f"{known.algo}.yml"
+    if known.conf_file is None and config.is_file() and known.env in (yaml.safe_load(config.read_text()) or {}):
+        args += ["-conf", str(config)]
+    return args
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     """
     :param argv: the command line arguments, without the program name; ``None`` reads ``sys.argv``
     """
-    run_with_argv(train, argv)
+    run_with_argv(train, with_default_config(sys.argv[1:] if argv is None else argv))
 
 
 if __name__ == "__main__":

@@ -77,3 +77,12 @@ def run_with_argv(entry_point: Callable[[], Any], argv: Sequence[str] | None) ->
         entry_point()
     finally:
         sys.argv = saved_argv
+
+
+if __name__ == "__main__":
+    # A library, not an entry point: say which modules are
+    sys.exit(
+        "benchmarks.zoo is the library that registers RFPG with the RL Zoo; it runs nothing. Use python -m "
+        "benchmarks.train (training, every rl_zoo3.train flag), python -m benchmarks.enjoy (running a trained agent) "
+        "or python -m benchmarks.suite (the benchmark suites)."
+    )

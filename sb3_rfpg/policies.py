@@ -28,8 +28,10 @@ def _box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     low = np.asarray(observation_space.low, dtype=np.float64).ravel()
     high = np.asarray(observation_space.high, dtype=np.float64).ravel()
     finite = np.isfinite(low) & np.isfinite(high) & (high > low)
-    centre = np.where(finite, (low + high) / 2.0, 0.0)
-    half_width = np.where(finite, (high - low) / 2.0, 1.0)
+    # Only the finite coordinates enter the arithmetic: inf - inf would warn
+    centre, half_width = np.zeros_like(low), np.ones_like(low)
+    centre[finite] = (low[finite] + high[finite]) / 2.0
+    half_width[finite] = (high[finite] - low[finite]) / 2.0
     return centre.astype(np.float32), half_width.astype(np.float32)
 
 

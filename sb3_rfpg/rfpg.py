@@ -1,3 +1,7 @@
+import io
+import json
+import pathlib
+import zipfile
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -19,6 +23,50 @@ from sb3_rfpg.policies import Actor, MlpPolicy, PredictionNet, RFPGPolicy, Value
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
 VALUE_TARGETS = ("predicted", "best", "sampled")
+
+
+def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
+    """
+    Read the ``data`` member of a saved model and raise a ``ValueError`` that says what to do when it cannot be
+    an RFPG model: a damaged file, or a model of another algorithm. Reads the file only.
+
+    :param path: what ``RFPG.load`` was given
+    """
+    if isinstance(path, (str, pathlib.Path)):
+        path = pathlib.Path(path)
+        if not path.exists() and path.with_suffix(".zip").exists():
+            path = path.with_suffix(".zip")
+        if not path.is_file():
+            return  # SB3's load names a missing file
+    name = path if isinstance(path, pathlib.Path) else "the saved model"
+    position = None if isinstance(path, pathlib.Path) else path.tell()
+    try:
+        with zipfile.ZipFile(path) as archive:
+            if "data" not in archive.namelist():
+                raise ValueError(
+                    f"{name} is damaged: it has no 'data' member, as a file cut short in a copy or a download has. "
+                    "Save or copy the model again."
+                )
+            data = json.loads(archive.read("data"))
+    except zipfile.BadZipFile as error:
+        raise ValueError(
+            f"{name} wasn't a zip-file: it is damaged (a model file cut short, say) or not a model that save() wrote. "
+            "Save or copy the model again."
+        ) from error
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return  # SB3's load raises its own error for a garbled data member
+    finally:
+        if position is not None:
+            path.seek(position)  # type: ignore[union-attr]
+    module = data.get("policy_class", {}).get("__module__", "") if isinstance(data.get("policy_class"), dict) else ""
+    if module and not module.startswith("sb3_rfpg"):
+        if module == "stable_baselines3.td3.policies":
+            # SB3's DDPG is TD3 with every step delayed by one and no target noise clipping
+            algorithm = "DDPG" if data.get("policy_delay") == 1 and data.get("target_noise_clip") == 0.0 else "TD3"
+            hint = f"a {algorithm} model: stable_baselines3.{algorithm}.load reads it"
+        else:
+            hint = f"the model of another algorithm, whose policy comes from {module}: load it with that algorithm's load"
+        raise ValueError(f"{name} is not an RFPG model. It holds {hint}.")
 
 
 class RFPG(OffPolicyAlgorithm):
@@ -460,6 +508,28 @@ class RFPG(OffPolicyAlgorithm):
             tb_log_name=tb_log_name,
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
+        )
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfRFPG],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs,
+    ) -> SelfRFPG:
+        check_model_file(path)
+        return super().load(
+            path,
+            env=env,
+            device=device,
+            custom_objects=custom_objects,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
         )
 
     def set_parameters(

@@ -15,6 +15,7 @@ import yaml
 from benchmarks import speed, suite
 from benchmarks.enjoy import main as enjoy_main
 from benchmarks.train import main as train_main
+from benchmarks.train import with_default_config
 from benchmarks.zoo import HYPERPARAMS, register_rfpg, sample_rfpg_params
 from sb3_rfpg import RFPG
 
@@ -105,6 +106,33 @@ def test_train_rfpg(tmp_path):
     config = yaml.load((run / LAKE / "config.yml").read_text(), Loader=yaml.UnsafeLoader)
     args = yaml.load((run / LAKE / "args.yml").read_text(), Loader=yaml.UnsafeLoader)
     assert config["env_kwargs"] == {"start": "random"} and args["eval_env_kwargs"] == {"start": "fixed"}
+
+
+def test_train_defaults_to_the_project_config(tmp_path):
+    # The zoo's usual call, without -conf: the project's config for our algorithms and env ids, the zoo's own otherwise
+    for algo in ("rfpg", "ddpg", "td3", "sac"):
+        args = ["--algo", algo, "--env", LAKE]
+        assert with_default_config(args) == [*args, "-conf", str(HYPERPARAMS / f"{algo}.yml")]
+    for args in (
+        ["--algo", "rfpg", "--env", LAKE, "-conf", "mine.yml"],
+        ["--algo", "rfpg", "--env", LAKE, "--conf-file", "mine.yml"],
+        ["--algo", "ppo", "--env", "CartPole-v1"],
+        ["--algo", "ddpg", "--env", "Pendulum-v1"],
+    ):
+        assert with_default_config(args) == args
+    args = train_args("rfpg", tmp_path, n_timesteps=150)
+    conf = args.index("-conf")
+    train_main(args[:conf] + args[conf + 2 :])
+    config = yaml.load((tmp_path / "rfpg" / f"{LAKE}_1" / LAKE / "config.yml").read_text(), Loader=yaml.UnsafeLoader)
+    assert config["env_kwargs"] == {"start": "random"}
+
+
+def test_zoo_module_is_not_an_entry_point():
+    result = subprocess.run(
+        [sys.executable, "-m", "benchmarks.zoo", "train"], cwd=ROOT, env=ENVIRON, capture_output=True, text=True
+    )
+    assert result.returncode != 0
+    assert "python -m benchmarks.train" in result.stderr
 
 
 @pytest.mark.parametrize("algo", ["rfpg", "ddpg"])

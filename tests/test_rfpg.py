@@ -2,6 +2,8 @@ import csv
 import inspect
 import io
 import math
+import re
+import warnings
 import zipfile
 from copy import deepcopy
 
@@ -11,6 +13,7 @@ import pytest
 import torch as th
 from gymnasium import spaces
 from gymnasium.wrappers import RescaleAction
+from stable_baselines3 import DDPG, SAC, TD3
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import (
     BaseCallback,
@@ -329,6 +332,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     target_noise_clip=0.3,
     n_action_samples=4,
     improvement_coef=0.5,
+    improvement_batch_size=8,
     policy_delay=3,
     # value_target="sampled" imagines nothing
     horizon=1,
@@ -567,11 +571,12 @@ def test_corrupt_model_file(tmp_path):
     model = make_model(seed=0)
     model.save(tmp_path / "rfpg.zip")
     data = (tmp_path / "rfpg.zip").read_bytes()
-    (tmp_path / "truncated.zip").write_bytes(data[: len(data) // 2])
-    # SB3 raises AssertionError("No data found in the saved file"): the first half still holds the
-    # nested zip of a .pth member, so zipfile opens it and finds no "data" member
-    with pytest.raises((ValueError, AssertionError)):
-        RFPG.load(tmp_path / "truncated.zip")
+    # Cut short anywhere: a clear error that names the file, and the file is left as it was
+    for fraction in (0.1, 0.5, 0.99):
+        (tmp_path / "truncated.zip").write_bytes(data[: int(len(data) * fraction)])
+        with pytest.raises(ValueError, match=r"truncated\.zip (is damaged|wasn't a zip-file).*Save or copy the model again"):
+            RFPG.load(tmp_path / "truncated.zip")
+        assert (tmp_path / "truncated.zip").read_bytes() == data[: int(len(data) * fraction)]
 
     # A valid archive with a garbled member: SB3 passes the decoding error through
     with zipfile.ZipFile(tmp_path / "rfpg.zip") as archive, zipfile.ZipFile(tmp_path / "bad_data.zip", "w") as out:
@@ -579,6 +584,36 @@ def test_corrupt_model_file(tmp_path):
             out.writestr(name, b"\x00\xff garbage" if name == "data" else archive.read(name))
     with pytest.raises(UnicodeDecodeError):
         RFPG.load(tmp_path / "bad_data.zip")
+
+
+def test_unbounded_observation_space_builds_without_warnings():
+    # A MuJoCo-like Box: infinite bounds (left as they are by the networks' normalisation) next to finite ones
+    class Unbounded(gym.ObservationWrapper):
+        def __init__(self, env):
+            super().__init__(env)
+            low, high = np.array([-np.inf, 0.0], dtype=np.float32), np.array([np.inf, 4.0], dtype=np.float32)
+            self.observation_space = spaces.Box(low, high, dtype=np.float32)
+
+        def observation(self, observation):
+            return observation
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model = make_model(Unbounded(gym.make(ENV_ID)), seed=0)
+    extractor = model.actor.features_extractor
+    th.testing.assert_close(extractor.centre, th.tensor([0.0, 2.0]))
+    th.testing.assert_close(extractor.half_width, th.tensor([1.0, 2.0]))
+
+
+@pytest.mark.parametrize("algorithm", [DDPG, TD3, SAC])
+def test_model_of_another_algorithm(tmp_path, algorithm):
+    algorithm("MlpPolicy", ENV_ID, learning_starts=10, policy_kwargs=dict(net_arch=[8])).save(tmp_path / "other.zip")
+    before = (tmp_path / "other.zip").read_bytes()
+    name = algorithm.__name__
+    hint = f"{name} model: stable_baselines3.{name}.load reads it" if name != "SAC" else "stable_baselines3.sac.policies"
+    with pytest.raises(ValueError, match=rf"other\.zip is not an RFPG model\. It holds .*{re.escape(hint)}"):
+        RFPG.load(tmp_path / "other.zip")
+    assert (tmp_path / "other.zip").read_bytes() == before
 
 
 def test_model_of_an_older_version(tmp_path):
