@@ -12,7 +12,7 @@ import optuna
 import pytest
 import yaml
 
-from benchmarks import speed, suite
+from benchmarks import planner, speed, suite
 from benchmarks.enjoy import main as enjoy_main
 from benchmarks.train import main as train_main
 from benchmarks.train import with_default_config
@@ -271,3 +271,13 @@ def test_per_seed_diagnosis(tmp_path):
     assert suite.training_success(run, tmp_path) == (0.25, 0.5)
     (row,) = suite.diagnosis_rows({(run.key, run.env_id): [(run, suite.load_evaluations(run, tmp_path))]}, tmp_path)
     assert row == f"| RFPG | {LAKE} | {run.seed} | 50 | 50 / 25 / 25 | 25 | 50 | not reached |"
+
+
+def test_planner_path_goes_around_the_holes():
+    desc = np.array([list("SFF"), list("HHF"), list("GFF")])
+    # No diagonal step past a hole's corner: the only way is round the right-hand side
+    assert planner.shortest_path(desc) == [(0, 0), (0, 1), (0, 2), (1, 2), (2, 2), (2, 1), (2, 0)]
+    with pytest.raises(ValueError, match="cannot be reached"):
+        planner.shortest_path(np.array([list("SH"), list("HG")]))
+    outcomes = planner.planner_outcomes(LAKE, {}, episodes=10)
+    assert outcomes["goal"] >= 0.9 and sum(outcomes.values()) == pytest.approx(1.0)
