@@ -1,3 +1,4 @@
+import heapq
 from collections.abc import Sequence
 from typing import Any
 
@@ -14,7 +15,9 @@ _COLOURS = {
     b"G": (60, 180, 75),
 }
 _AGENT_COLOUR = (220, 40, 40)
-REWARDS = ("sparse", "shaped", "goal_distance")
+REWARDS = ("sparse", "shaped", "goal_distance", "potential")
+# Sub-cells per cell of the grid on which the geodesic distance to the goal is computed (reward="potential")
+_POTENTIAL_RESOLUTION = 8
 _GRID_COLOUR = (120, 140, 170)
 
 
@@ -85,6 +88,12 @@ class ContinuousFrozenLakeEnv(gym.Env):
     - ``reward="goal_distance"``: the design a practitioner writes, r = c * w - d / n per step, with d the
       Euclidean distance to the centre of the goal cell and c = ``terminal_weight`` (default 10): the goal is
       worth more than any walk costs, and a hole more than the walk it saves.
+    - ``reward="potential"``: potential-based shaping (Ng, Harada and Russell, 1999), r = c * w + g * Phi(s') - Phi(s),
+      with Phi(s) = -D(s) / n, D(s) the geodesic distance (in cells) from s to the goal around the holes, c =
+      ``terminal_weight`` and g = ``potential_gamma``, which must be the learner's discount. Phi is 0 at the goal and
+      in the holes (where an episode ends), as the theorem requires, so the shaping leaves the optimal policy of the
+      reward c * w unchanged. D is computed once per map, by Dijkstra's algorithm over a grid of 8 x 8 sub-cells per
+      cell (8-connected); ``potential(positions)`` gives Phi for any batch of positions.
 
     ## Starting State
 
@@ -116,7 +125,7 @@ class ContinuousFrozenLakeEnv(gym.Env):
     * ``slip_prob``: probability that the commanded direction is replaced by a random one.
     * ``speed``: cells moved per step at full action.
     * ``start``: ``"fixed"`` or ``"random"``.
-    * ``reward``, ``reward_weights``, ``reward_norm``, ``terminal_weight``: the reward, see above.
+    * ``reward``, ``reward_weights``, ``reward_norm``, ``terminal_weight``, ``potential_gamma``: the reward, see above.
     * ``render_mode``: ``"rgb_array"`` (numpy only) or ``"human"`` (matplotlib window).
 
     ## Version History
@@ -141,6 +150,7 @@ class ContinuousFrozenLakeEnv(gym.Env):
         reward_weights: Sequence[float] | None = None,
         reward_norm: float = 2.0,
         terminal_weight: float = 10.0,
+        potential_gamma: float = 0.99,
     ):
         self.desc = _load_map(desc, map_name, size, p, map_seed)
         self.nrow, self.ncol = self.desc.shape
@@ -154,6 +164,8 @@ class ContinuousFrozenLakeEnv(gym.Env):
             raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
         if not (np.isfinite(terminal_weight) and terminal_weight > 0):
             raise ValueError(f"terminal_weight must be a positive number, got {terminal_weight}")
+        if not 0.0 < potential_gamma <= 1.0:
+            raise ValueError(f"potential_gamma must be in (0, 1], the learner's discount, got {potential_gamma}")
         if reward_weights is None:
             reward_weights = (1.0 / self.ncol, 1.0 / self.ncol)
         if len(reward_weights) != 2:
@@ -171,6 +183,7 @@ class ContinuousFrozenLakeEnv(gym.Env):
         self.reward_weights = np.asarray(reward_weights, dtype=np.float64)
         self.reward_norm = float(reward_norm)
         self.terminal_weight = float(terminal_weight)
+        self.potential_gamma = float(potential_gamma)
         self.render_mode = render_mode
 
         # Cell centres, (x, y) order
@@ -179,6 +192,9 @@ class ContinuousFrozenLakeEnv(gym.Env):
         self._frozen_cells = np.argwhere((self.desc == b"F") | (self.desc == b"S"))[:, ::-1]
         # W(s) of eq. 3 per cell, indexed [row, col]
         self._cell_quantity = np.select([self.desc == b"G", self.desc == b"H"], [1, -1], 0).astype(np.int8)
+
+        # Geodesic distance to the goal per sub-cell, for reward="potential" (computed on first use)
+        self._goal_distances: np.ndarray | None = None
 
         self.observation_space = spaces.Box(0.0, float(self.n), shape=(2,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -198,9 +214,54 @@ class ContinuousFrozenLakeEnv(gym.Env):
         cells = np.clip(np.floor(positions).astype(np.int64), 0, self.n - 1)
         return self._cell_quantity[cells[..., 1], cells[..., 0]]
 
-    def _reward(self, w: int) -> float:
+    def _geodesic_goal_distances(self) -> np.ndarray:
+        """D per sub-cell, indexed [row, col]: the length of a shortest 8-connected path of sub-cell centres to the goal
+        cell that enters no hole cell and cuts no hole's corner (infinite where none exists, and inside the holes)."""
+        k = _POTENTIAL_RESOLUTION
+        cells = np.kron(self._cell_quantity, np.ones((k, k), dtype=np.int8))  # W per sub-cell
+        size = len(cells)
+        distances = np.full((size, size), np.inf)
+        queue = [(0.0, int(row), int(col)) for row, col in np.argwhere(cells == 1)]
+        for _, row, col in queue:
+            distances[row, col] = 0.0
+        steps = [(dr, dc, np.hypot(dr, dc) / k) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
+        while queue:
+            distance, row, col = heapq.heappop(queue)
+            if distance > distances[row, col]:
+                continue
+            for dr, dc, length in steps:
+                r, c = row + dr, col + dc
+                if not (0 <= r < size and 0 <= c < size) or cells[r, c] != 0 or distance + length >= distances[r, c]:
+                    continue
+                # A diagonal step may not cut a hole's corner
+                if dr != 0 and dc != 0 and (cells[row + dr, col] == -1 or cells[row, col + dc] == -1):
+                    continue
+                distances[r, c] = distance + length
+                heapq.heappush(queue, (distance + length, r, c))
+        return distances
+
+    def potential(self, positions: np.ndarray) -> np.ndarray:
+        """
+        Phi(s) = -D(s) / n of ``reward="potential"`` for a batch of positions: 0 in the goal and in the holes, and
+        -2 where a frozen cell cannot reach the goal.
+
+        :param positions: positions (x, y), shape ``(..., 2)``
+        :return: float array of shape ``(...)``
+        """
+        if self._goal_distances is None:
+            self._goal_distances = self._geodesic_goal_distances()
+        positions = np.asarray(positions, dtype=np.float64)
+        sub_cells = np.clip(np.floor(positions * _POTENTIAL_RESOLUTION).astype(np.int64), 0, len(self._goal_distances) - 1)
+        distances = self._goal_distances[sub_cells[..., 1], sub_cells[..., 0]]
+        potential = np.where(np.isfinite(distances), -distances / self.n, -2.0)
+        return np.where(self.state_quantity(positions) != 0, 0.0, potential)
+
+    def _reward(self, w: int, previous_position: np.ndarray) -> float:
         if self.reward == "sparse":
             return float(w)
+        if self.reward == "potential":
+            shaping = self.potential_gamma * self.potential(self.position) - self.potential(previous_position)
+            return float(self.terminal_weight * w + shaping)
         if self.reward == "goal_distance":
             return float(self.terminal_weight * w - np.linalg.norm(self.position - self.goal_position) / self.n)
         # eq. 1: a weighted m-norm of the distance to the goal, as a penalty
@@ -235,6 +296,7 @@ class ContinuousFrozenLakeEnv(gym.Env):
         if slipped:
             angle = self.np_random.uniform(0.0, 2.0 * np.pi)
             velocity = np.linalg.norm(velocity) * np.array([np.cos(angle), np.sin(angle)])
+        previous_position = self.position
         self.position = np.clip(self.position + velocity, 0.0, float(self.n))
 
         w = int(self.state_quantity(self.position))
@@ -242,7 +304,7 @@ class ContinuousFrozenLakeEnv(gym.Env):
         info = {"state_quantity": w, "is_success": w == 1, "slipped": slipped}
         if self.render_mode == "human":
             self.render()
-        return self._observation(), self._reward(w), terminated, False, info
+        return self._observation(), self._reward(w, previous_position), terminated, False, info
 
     def render(self):
         if self.render_mode is None:

@@ -15,6 +15,7 @@ OPTIONS = [
     {"reward": "shaped"},
     {"reward": "shaped", "reward_weights": (1.0, 0.5), "reward_norm": 1.0},
     {"reward": "goal_distance"},
+    {"reward": "potential"},
     {"slip_prob": 0.0},
     {"speed": 1.0},
 ]
@@ -138,6 +139,46 @@ def test_goal_distance_reward(terminal_weight):
     env.unwrapped.position = np.array([1.5, 0.9])
     _, reward, terminated, _, _ = env.step(np.array([0.0, 1.0], dtype=np.float32))  # into the hole at row 1, col 1
     assert terminated and reward == pytest.approx(-terminal_weight - np.hypot(2.0, 2.3) / 4)
+
+
+def test_potential_is_minus_the_geodesic_distance():
+    # No hole: the straight line from the start's centre to the goal cell's corner, sqrt(0.5^2 + 0.5^2), over n = 2
+    env = ContinuousFrozenLakeEnv(desc=["SF", "FG"], reward="potential")
+    assert env.potential(np.array([0.5, 0.5])) == pytest.approx(-np.sqrt(0.5) / 2)
+    # D is measured between sub-cell centres (8 per cell): 0.05 cells from the goal is one sub-cell step, 1 / 8
+    assert env.potential(np.array([[1.5, 1.5], [1.5, 0.95]])) == pytest.approx([0.0, -0.125 / 2], abs=1e-9)
+    # A wall of holes between the start and the goal: the way round, by the wall's corner (2, 1) and the corner (2, 2)
+    # to the goal cell's corner (1, 2), is 1.51 + 1 + 1 cells from the first sub-cell's centre (0.5625, 0.5625); paths
+    # on an 8-connected grid of sub-cell centres are up to 8 % longer than straight ones, and each corner is rounded to
+    # the nearest sub-cell centre outside the holes. Inside a hole Phi is 0
+    env = ContinuousFrozenLakeEnv(desc=["SFF", "HHF", "GFF"], reward="potential")
+    straight = np.hypot(2 - 0.5625, 1 - 0.5625) + 2.0
+    assert straight <= -env.potential(np.array([0.5, 0.5])) * 3 <= 1.15 * straight
+    assert env.potential(np.array([0.5, 1.5])) == 0.0
+    # A frozen cell walled off from the goal
+    env = ContinuousFrozenLakeEnv(desc=["SH", "HG"], reward="potential")
+    assert env.potential(np.array([0.5, 0.5])) == -2.0
+
+
+@pytest.mark.parametrize("potential_gamma", [0.99, 0.9])
+def test_potential_shaping_telescopes(potential_gamma):
+    # Along any trajectory, sum_t g^t (r_t - c w_t) = g^T Phi(s_T) - Phi(s_0), with Phi(s_T) = 0 where it ends
+    env = gym.make("ContinuousFrozenLake8x8-v0", reward="potential", potential_gamma=potential_gamma, start="random")
+    lake = env.unwrapped
+    env.action_space.seed(0)
+    ended = 0
+    for episode in range(10):
+        obs, _ = env.reset(seed=episode)
+        phi_0, shaping, t, done = lake.potential(obs.astype(np.float64)), 0.0, 0, False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+            shaping += potential_gamma**t * (reward - lake.terminal_weight * info["state_quantity"])
+            t, done = t + 1, terminated or truncated
+        ended += terminated
+        assert shaping == pytest.approx(potential_gamma**t * lake.potential(lake.position) - phi_0, abs=1e-9)
+    assert ended > 0
+    with pytest.raises(ValueError, match="potential_gamma"):
+        ContinuousFrozenLakeEnv(reward="potential", potential_gamma=0.0)
 
 
 def test_random_start_is_on_frozen_cells():
