@@ -58,7 +58,8 @@ def test_hyperparams_files(config):
             assert entry["learning_starts"] == 1000
             assert entry["n_timesteps"] == {LAKE: 20_000, ENV_IDS[1]: 40_000}[env_id]
             assert entry["env_kwargs"]["start"] == "random"
-            reward = "shaped" if config.startswith("ddpg_shaped") else "goal_distance" if config == "ddpg_goal" else "sparse"
+            designs = {"ddpg_goal": "goal_distance", "ddpg_potential": "potential"}
+            reward = "shaped" if config.startswith("ddpg_shaped") else designs.get(config, "sparse")
             assert entry["env_kwargs"].get("reward", "sparse") == reward
         else:
             assert env_id.startswith("RewardFree") and "env_kwargs" not in entry
