@@ -6,8 +6,9 @@ Importing this package registers the environments with Gymnasium, as ``gymnasium
 from gymnasium.envs.registration import register
 
 from sb3_rfpg_envs.continuous_frozen_lake import ContinuousFrozenLakeEnv
+from sb3_rfpg_envs.goal_lake import GoalFrozenLakeEnv
 
-__all__ = ["ContinuousFrozenLakeEnv"]
+__all__ = ["ContinuousFrozenLakeEnv", "GoalFrozenLakeEnv"]
 
 # The shortest safe path from S to G is about 6 cells (20 steps at 0.3 cells per step) on the 4x4 lake
 # and about 14 cells (50 steps) on the 8x8 lake: the time limits leave a factor of 4 or more.
@@ -22,6 +23,23 @@ register(
 register(
     id="ContinuousFrozenLake8x8-v0",
     entry_point="sb3_rfpg_envs.continuous_frozen_lake:ContinuousFrozenLakeEnv",
+    kwargs={"map_name": "8x8"},
+    max_episode_steps=200,
+    reward_threshold=0.9,
+)
+
+# The same lakes as goal-conditioned tasks (Dict observations, compute_reward) for the baselines with HER
+register(
+    id="ContinuousFrozenLakeGoal-v0",
+    entry_point="sb3_rfpg_envs.goal_lake:GoalFrozenLakeEnv",
+    kwargs={"map_name": "4x4"},
+    max_episode_steps=100,
+    reward_threshold=0.9,
+)
+
+register(
+    id="ContinuousFrozenLakeGoal8x8-v0",
+    entry_point="sb3_rfpg_envs.goal_lake:GoalFrozenLakeEnv",
     kwargs={"map_name": "8x8"},
     max_episode_steps=200,
     reward_threshold=0.9,
