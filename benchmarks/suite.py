@@ -53,7 +53,9 @@ MOUNTAIN_CAR, LUNAR_LANDER, CARTPOLE = (
     "RewardFreeLunarLanderContinuous-v3",
     "RewardFreeCartPoleContinuous-v1",
 )
-LAKES = (LAKE4, LAKE8)
+# The same lakes as goal-conditioned tasks (envs/goal_lake.py), for the baselines with HER
+GOAL_LAKES = {LAKE4: "ContinuousFrozenLakeGoal-v0", LAKE8: "ContinuousFrozenLakeGoal8x8-v0"}
+LAKES = (LAKE4, LAKE8, *GOAL_LAKES.values())
 # Envs with failure states and no targets: an episode that lasts until the time limit is a success
 SURVIVAL_ENVS = (CARTPOLE,)
 # Evaluate the lakes from the fixed start with the sparse reward r = w (the env's defaults), whatever the training env
@@ -101,12 +103,20 @@ class Algorithm:
     An entry of the benchmark: a zoo algorithm with one config file.
 
     :param params: ``-params`` overrides of this entry on top of its config (zoo syntax: Python expressions)
+    :param goal_env: whether it trains on the goal-conditioned lake (``GOAL_LAKES``) of a suite's lake, for HER; its
+        rows keep the lake's name, since the task and the evaluation (from the fixed start to G) are the same
     """
 
     label: str
     algo: str
     conf: str
     params: dict[str, str] = field(default_factory=dict)
+    goal_env: bool = False
+
+    def gym_id(self, env_id: str) -> str:
+        """The registered id that this entry trains on for a suite's env id or task"""
+        registered = TASKS[env_id].env_id if env_id in TASKS else env_id
+        return GOAL_LAKES[registered] if self.goal_env else registered
 
 
 ALGORITHMS = {
@@ -115,8 +125,18 @@ ALGORITHMS = {
     "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
     # The reward a practitioner writes: r = 10 w - d / n per step
     "ddpg_goal": Algorithm("DDPG (hand-shaped r = 10 w - d/n)", "ddpg", "ddpg_goal.yml"),
+    # Potential-based shaping with the geodesic distance to the goal (Ng et al., 1999): a design that keeps the optimum
+    "ddpg_potential": Algorithm("DDPG (potential-based shaping)", "ddpg", "ddpg_potential.yml"),
     "td3": Algorithm("TD3 (r = w)", "td3", "td3.yml"),
     "sac": Algorithm("SAC (r = w)", "sac", "sac.yml"),
+    # sb3-contrib's off-policy algorithms on the sparse reward
+    "tqc": Algorithm("TQC (r = w)", "tqc", "tqc.yml"),
+    "crossq": Algorithm("CrossQ (r = w)", "crossq", "crossq.yml"),
+    # The standard tool for sparse goal-reaching: hindsight experience replay on the goal-conditioned lakes
+    **{
+        f"{key}_her": Algorithm(f"{label} + HER (r = w)", key, f"{key}_her.yml", goal_env=True)
+        for key, label in (("sac", "SAC"), ("td3", "TD3"), ("ddpg", "DDPG"), ("tqc", "TQC"))
+    },
     # Claim (2) of §3.2: more reward designs for DDPG, eq. 1 with weaker weights and another norm
     "ddpg_shaped_weak": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n)", "ddpg", "ddpg_shaped_weak.yml"),
     "ddpg_shaped_l1": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n, L1)", "ddpg", "ddpg_shaped_l1.yml"),
@@ -247,8 +267,8 @@ class Run:
 
     @property
     def gym_id(self) -> str:
-        """The registered env id: ``env_id`` itself, or the id of the task it names"""
-        return TASKS[self.env_id].env_id if self.env_id in TASKS else self.env_id
+        """The registered env id: ``env_id`` itself or the id of the task it names (its goal lake for HER entries)"""
+        return self.algorithm.gym_id(self.env_id)
 
     @property
     def env_kwargs(self) -> dict[str, Any]:
@@ -302,13 +322,11 @@ class Run:
         return command
 
 
-def config_hash(conf: str, env_id: str) -> str:
+def config_hash(algorithm: Algorithm, env_id: str) -> str:
     """A digest of the config entry (and the task) a run uses, so that editing either makes the run go again."""
+    entry = yaml.safe_load((HYPERPARAMS / algorithm.conf).read_text())[algorithm.gym_id(env_id)]
     if env_id in TASKS:
-        task = TASKS[env_id]
-        entry = {**yaml.safe_load((HYPERPARAMS / conf).read_text())[task.env_id], "task": asdict(task)}
-    else:
-        entry = yaml.safe_load((HYPERPARAMS / conf).read_text())[env_id]
+        entry = {**entry, "task": asdict(TASKS[env_id])}
     return hashlib.sha256(json.dumps(entry, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -327,7 +345,7 @@ def plan(suite: Suite, n_timesteps: int | None = None, seeds: tuple[int, ...] | 
                         max(steps // suite.n_evaluations, 1),
                         suite.eval_episodes,
                         {**suite.hyperparams, **ALGORITHMS[key].params},
-                        config_hash(ALGORITHMS[key].conf, env_id),
+                        config_hash(ALGORITHMS[key], env_id),
                     )
                 )
     return runs

@@ -41,10 +41,13 @@ def train_args(algo: str, log_folder: Path, n_timesteps: int = 300, seed: int = 
 def test_hyperparams_files(config):
     hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
     lakes = [env_id for env_id in hyperparams if env_id in suite.LAKES]
-    assert lakes == ([LAKE] if config in ("ddpg_shaped_weak", "ddpg_shaped_l1") else [] if config.endswith("_ou") else ENV_IDS)
+    goal = config.endswith("_her")
+    expected = [suite.GOAL_LAKES[env_id] for env_id in ENV_IDS] if goal else [] if config.endswith("_ou") else ENV_IDS
+    assert lakes == ([LAKE] if config in ("ddpg_shaped_weak", "ddpg_shaped_l1") else expected)
     for env_id, entry in hyperparams.items():
         # The protocol every algorithm of the benchmark shares
-        assert entry["policy"] == "MlpPolicy"
+        assert entry["policy"] == ("MultiInputPolicy" if goal else "MlpPolicy")
+        assert (entry.get("replay_buffer_class") == "HerReplayBuffer") == goal
         assert eval(entry["policy_kwargs"]) == {"net_arch": [64, 64]}
         assert entry["batch_size"] == 256
         if config.startswith(("ddpg", "td3", "rfpg_ou")):
@@ -56,7 +59,7 @@ def test_hyperparams_files(config):
             assert set(entry) <= protocol | {"gamma"}
         if env_id in suite.LAKES:
             assert entry["learning_starts"] == 1000
-            assert entry["n_timesteps"] == {LAKE: 20_000, ENV_IDS[1]: 40_000}[env_id]
+            assert entry["n_timesteps"] == (20_000 if env_id in (LAKE, suite.GOAL_LAKES[LAKE]) else 40_000)
             assert entry["env_kwargs"]["start"] == "random"
             designs = {"ddpg_goal": "goal_distance", "ddpg_potential": "potential"}
             reward = "shaped" if config.startswith("ddpg_shaped") else designs.get(config, "sparse")
@@ -107,6 +110,20 @@ def test_train_rfpg(tmp_path):
     config = yaml.load((run / LAKE / "config.yml").read_text(), Loader=yaml.UnsafeLoader)
     args = yaml.load((run / LAKE / "args.yml").read_text(), Loader=yaml.UnsafeLoader)
     assert config["env_kwargs"] == {"start": "random"} and args["eval_env_kwargs"] == {"start": "fixed"}
+
+
+@pytest.mark.parametrize("algo", ["sac", "tqc"])
+def test_her_through_the_zoo(tmp_path, algo):
+    # HER + SAC and TQC + HER on the goal-conditioned lake, a few hundred steps through the zoo entry point
+    goal_lake = suite.GOAL_LAKES[LAKE]
+    args = train_args(algo, tmp_path)
+    args[args.index(LAKE)] = goal_lake
+    args[args.index(str(HYPERPARAMS / f"{algo}.yml"))] = str(HYPERPARAMS / f"{algo}_her.yml")
+    train_main(args)
+    model_file = tmp_path / algo / f"{goal_lake}_1" / f"{goal_lake}.zip"
+    assert model_file.is_file()
+    with np.load(tmp_path / algo / f"{goal_lake}_1" / "evaluations.npz") as evaluations:
+        assert evaluations["successes"].shape == (2, 2)
 
 
 def test_train_defaults_to_the_project_config(tmp_path):
