@@ -230,6 +230,17 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=50,
     ),
+    # The baselines a user would really pick (issue 10), on the paper's protocol: a reward that keeps the optimum,
+    # hindsight experience replay on the goal-conditioned lakes, and sb3-contrib's TQC and CrossQ on the sparse reward.
+    # RFPG and the hand-shaped DDPG on the same protocol are the horizon suite's rows (not run yet)
+    "baselines": Suite(
+        ("ddpg_potential", "sac_her", "tqc_her", "ddpg_her", "td3_her", "tqc", "crossq"),
+        (LAKE4, LAKE8),
+        (0, 1, 2, 3, 4),
+        {LAKE4: 20_000, LAKE8: 40_000},
+        n_evaluations=20,
+        eval_episodes=50,
+    ),
     # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
     "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
