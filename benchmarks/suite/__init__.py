@@ -1,0 +1,77 @@
+"""
+The benchmark suites: algorithms x env ids x seeds through the zoo entry point ``benchmarks.train``, and their report.
+
+Run them with ``python -m benchmarks.suite`` (``cli.py`` lists the suites). The modules, by job:
+
+- ``registry``: what is benchmarked: the env ids and tasks, the algorithms and their configs, the suites;
+- ``runner``: how it runs: one subprocess per run, ``--jobs`` at a time, resumable;
+- ``results``: reading a finished run's evaluations and Monitor log;
+- ``statistics``: rliable's interquartile mean and bootstrap CIs over seeds;
+- ``plots``: learning curves and RFPG's value maps;
+- ``report``: ``summary.md``, with its summary, per-seed and aggregate tables;
+- ``cli``: the command line.
+"""
+
+from benchmarks.suite.cli import main
+from benchmarks.suite.plots import plot_learning_curves, plot_value_maps, plot_value_maps_per_seed, value_and_prediction_error
+from benchmarks.suite.registry import (
+    ALGORITHMS,
+    CARTPOLE,
+    GOAL_LAKES,
+    LAKE4,
+    LAKE8,
+    LAKES,
+    LUNAR_LANDER,
+    MOUNTAIN_CAR,
+    RANDOM_LAKES,
+    RESULTS,
+    SMOKE_LAKE,
+    SUITES,
+    TASKS,
+    Algorithm,
+    Suite,
+    Task,
+    random_lake,
+)
+from benchmarks.suite.report import aggregate_rows, diagnosis_rows, report, summary_rows
+from benchmarks.suite.results import load_evaluations, steps_to_success, training_success
+from benchmarks.suite.runner import Run, config_hash, execute, is_done, plan
+from benchmarks.suite.statistics import iqm_with_ci
+
+__all__ = [
+    "ALGORITHMS",
+    "CARTPOLE",
+    "GOAL_LAKES",
+    "LAKE4",
+    "LAKE8",
+    "LAKES",
+    "LUNAR_LANDER",
+    "MOUNTAIN_CAR",
+    "RANDOM_LAKES",
+    "RESULTS",
+    "SMOKE_LAKE",
+    "SUITES",
+    "TASKS",
+    "Algorithm",
+    "Run",
+    "Suite",
+    "Task",
+    "aggregate_rows",
+    "config_hash",
+    "diagnosis_rows",
+    "execute",
+    "iqm_with_ci",
+    "is_done",
+    "load_evaluations",
+    "main",
+    "plan",
+    "plot_learning_curves",
+    "plot_value_maps",
+    "plot_value_maps_per_seed",
+    "random_lake",
+    "report",
+    "steps_to_success",
+    "summary_rows",
+    "training_success",
+    "value_and_prediction_error",
+]

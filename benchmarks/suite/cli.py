@@ -1,0 +1,52 @@
+"""Run a benchmark suite, algorithms x env ids x seeds, through the zoo entry point ``benchmarks.train``, and report it.
+
+Each run is a subprocess ``python -m benchmarks.train ...`` (one torch thread), ``--jobs`` of them at a time. Every
+run on a lake trains from random starts (the configs in ``benchmarks/hyperparams/``) and is evaluated by the zoo's
+``EvalCallback`` from the fixed start with the sparse reward r = w. A finished run leaves ``result.json`` in its
+folder: a rerun skips it, and redoes a run that was killed or whose settings changed. The runner writes, under
+``benchmarks/results/<suite>/``: ``summary.md``, ``learning_curves.png``, ``value_map.png`` (when RFPG is in the suite),
+``evaluations/*.csv`` (one per run) and ``runs/`` (the zoo's log folders)::
+
+    python -m benchmarks.suite --suite quick --jobs 2
+    python -m benchmarks.suite --suite paper --jobs 2        # about an hour on 2 cores
+    python -m benchmarks.suite --suite rewards --jobs 2      # claim (2): DDPG under four reward designs
+    python -m benchmarks.suite --suite buffers --jobs 2      # claim (3): small and large experience pools
+    python -m benchmarks.suite --suite gym --jobs 2          # reward-free MountainCar and CartPole
+    python -m benchmarks.suite --suite horizon --jobs 2      # both lakes: RFPG against the hand-shaped DDPG
+    python -m benchmarks.suite --suite random_lakes --jobs 2 # 20 unseen generate_random_map lakes
+    python -m benchmarks.suite --suite mountain_car --jobs 2 # RFPG's defaults on MountainCar
+    python -m benchmarks.suite --suite quick --n-timesteps 2000 --output /tmp/quick   # a shorter try
+    python -m benchmarks.suite --suite quick --report-only   # rewrite the report from the finished runs
+"""
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from benchmarks.suite.registry import RESULTS, SUITES
+from benchmarks.suite.report import report
+from benchmarks.suite.runner import execute, plan
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--suite", choices=sorted(SUITES), default="quick")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count(), help="runs in parallel (default: the number of CPUs)")
+    parser.add_argument("--output", type=Path, default=None, help="results folder (default: benchmarks/results/<suite>)")
+    parser.add_argument("--n-timesteps", type=int, default=None, help="override the training steps of every run")
+    parser.add_argument("--seeds", type=int, nargs="+", default=None, help="override the suite's seeds")
+    parser.add_argument("--progress-interval", type=float, default=15.0, help="seconds between progress lines")
+    parser.add_argument("--report-only", action="store_true", help="only rewrite the report from the finished runs")
+    args = parser.parse_args(argv)
+
+    suite = SUITES[args.suite]
+    output = (args.output or RESULTS / args.suite).resolve()
+    output.mkdir(parents=True, exist_ok=True)
+    runs = plan(suite, args.n_timesteps, tuple(args.seeds) if args.seeds else None)
+    failed = [] if args.report_only else execute(runs, output, max(args.jobs or 1, 1), args.progress_interval)
+    command = " ".join(["python -m benchmarks.suite", *(sys.argv[1:] if argv is None else argv)])
+    print(report(args.suite, suite, runs, output, max(args.jobs or 1, 1), command))
+    print(f"Written to {output}")
+    if failed:
+        sys.exit(f"{len(failed)} runs failed: {', '.join(run.name for run in failed)}; rerun to retry them")

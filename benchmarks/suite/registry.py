@@ -1,0 +1,218 @@
+"""What is benchmarked: the env ids and tasks, the algorithms (a zoo algorithm with a config file) and the suites."""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).parent.parent.parent
+RESULTS = Path(__file__).parent.parent / "results"
+LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
+SUCCESS_THRESHOLD = 0.9
+# The widest row of learning-curve panels; the value maps show the first MAX_VALUE_MAPS lakes
+MAX_PLOT_COLUMNS = 5
+MAX_VALUE_MAPS = 4
+BOOTSTRAP_REPS = 2000
+
+
+MOUNTAIN_CAR, LUNAR_LANDER, CARTPOLE = (
+    "RewardFreeMountainCarContinuous-v0",
+    "RewardFreeLunarLanderContinuous-v3",
+    "RewardFreeCartPoleContinuous-v1",
+)
+# The same lakes as goal-conditioned tasks (envs/goal_lake.py), for the baselines with HER
+GOAL_LAKES = {LAKE4: "ContinuousFrozenLakeGoal-v0", LAKE8: "ContinuousFrozenLakeGoal8x8-v0"}
+LAKES = (LAKE4, LAKE8, *GOAL_LAKES.values())
+# Envs with failure states and no targets: an episode that lasts until the time limit is a success
+SURVIVAL_ENVS = (CARTPOLE,)
+# Evaluate the lakes from the fixed start with the sparse reward r = w (the env's defaults), whatever the training env
+# The Monitor logs whether each training episode on a lake reached the goal (the per-seed diagnosis reads it)
+LAKE_MONITOR_KWARGS = "dict(info_keywords=('is_success',))"
+
+
+@dataclass(frozen=True)
+class Task:
+    """
+    A task that is not a registered id of its own: a registered env id with env kwargs on top of its config's.
+
+    :param env_id: the registered id, whose config entry (``benchmarks/hyperparams/*.yml``) the task uses
+    :param env_kwargs: keyword arguments of ``gym.make``, for training and evaluation alike
+    """
+
+    env_id: str
+    env_kwargs: dict[str, Any]
+
+
+def random_lake(size: int, map_seed: int, speed: float) -> Task:
+    """A ``generate_random_map`` lake (p = 0.8), in the 8x8 lake's config (200 steps per episode)."""
+    return Task(LAKE8, {"map_name": None, "size": size, "map_seed": map_seed, "speed": speed})
+
+
+# Lakes that are in no config and in no test: unseen maps of two sizes, at two speeds
+RANDOM_LAKES = {
+    f"RandomLake{size}x{size}-map{map_seed}-speed{speed}": random_lake(size, map_seed, speed)
+    for size in (6, 8)
+    for speed in (0.3, 0.2)
+    for map_seed in range(5)
+}
+SMOKE_LAKE = "RandomLake4x4-map0-speed0.5"
+TASKS: dict[str, Task] = {**RANDOM_LAKES, SMOKE_LAKE: random_lake(4, 0, 0.5)}
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """
+    An entry of the benchmark: a zoo algorithm with one config file.
+
+    :param params: ``-params`` overrides of this entry on top of its config (zoo syntax: Python expressions)
+    :param goal_env: whether it trains on the goal-conditioned lake (``GOAL_LAKES``) of a suite's lake, for HER; its
+        rows keep the lake's name, since the task and the evaluation (from the fixed start to G) are the same
+    """
+
+    label: str
+    algo: str
+    conf: str
+    params: dict[str, str] = field(default_factory=dict)
+    goal_env: bool = False
+
+    def gym_id(self, env_id: str) -> str:
+        """The registered id that this entry trains on for a suite's env id or task"""
+        registered = TASKS[env_id].env_id if env_id in TASKS else env_id
+        return GOAL_LAKES[registered] if self.goal_env else registered
+
+
+ALGORITHMS = {
+    "rfpg": Algorithm("RFPG", "rfpg", "rfpg.yml"),
+    "ddpg": Algorithm("DDPG (r = w)", "ddpg", "ddpg.yml"),
+    "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
+    # The reward a practitioner writes: r = 10 w - d / n per step
+    "ddpg_goal": Algorithm("DDPG (hand-shaped r = 10 w - d/n)", "ddpg", "ddpg_goal.yml"),
+    # Potential-based shaping with the geodesic distance to the goal (Ng et al., 1999): a design that keeps the optimum
+    "ddpg_potential": Algorithm("DDPG (potential-based shaping)", "ddpg", "ddpg_potential.yml"),
+    "td3": Algorithm("TD3 (r = w)", "td3", "td3.yml"),
+    "sac": Algorithm("SAC (r = w)", "sac", "sac.yml"),
+    # sb3-contrib's off-policy algorithms on the sparse reward
+    "tqc": Algorithm("TQC (r = w)", "tqc", "tqc.yml"),
+    "crossq": Algorithm("CrossQ (r = w)", "crossq", "crossq.yml"),
+    # The standard tool for sparse goal-reaching: hindsight experience replay on the goal-conditioned lakes
+    **{
+        f"{key}_her": Algorithm(f"{label} + HER (r = w)", key, f"{key}_her.yml", goal_env=True)
+        for key, label in (("sac", "SAC"), ("td3", "TD3"), ("ddpg", "DDPG"), ("tqc", "TQC"))
+    },
+    # Claim (2) of §3.2: more reward designs for DDPG, eq. 1 with weaker weights and another norm
+    "ddpg_shaped_weak": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n)", "ddpg", "ddpg_shaped_weak.yml"),
+    "ddpg_shaped_l1": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n, L1)", "ddpg", "ddpg_shaped_l1.yml"),
+    # Claim (3) of §3.2: small experience pools (the configs' own buffer_size is 1e6, more than any run's steps)
+    **{
+        f"{key}_buffer_{size}": Algorithm(f"{label}, buffer {size}", key, f"{key}.yml", {"buffer_size": str(size)})
+        for key, label in (("rfpg", "RFPG"), ("ddpg", "DDPG (r = w)"))
+        for size in (1000, 5000)
+    },
+    # Gymnasium's own tasks, reward-free (envs/reward_free.py): the baselines train on the env's reward
+    "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg.yml"),
+    "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou.yml"),
+    "rfpg_ou": Algorithm("RFPG (OU noise 0.5, gamma 0.99)", "rfpg", "rfpg_ou.yml"),
+}
+
+
+@dataclass(frozen=True)
+class Suite:
+    """
+    :param algorithms: keys of ``ALGORITHMS``
+    :param env_ids: registered env ids, or names of ``TASKS``
+    :param seeds: one run per seed
+    :param n_timesteps: training steps per env id
+    :param n_evaluations: evaluations per run, every ``n_timesteps // n_evaluations`` steps
+    :param eval_episodes: episodes per evaluation
+    :param hyperparams: ``-params`` overrides on top of the configs (zoo syntax: Python expressions)
+    """
+
+    algorithms: tuple[str, ...]
+    env_ids: tuple[str, ...]
+    seeds: tuple[int, ...]
+    n_timesteps: dict[str, int]
+    n_evaluations: int
+    eval_episodes: int
+    hyperparams: dict[str, str] = field(default_factory=dict)
+
+
+SUITES = {
+    # A few minutes on 2 cores: RFPG takes about 7 ms per step, DDPG about 3 ms
+    "quick": Suite(("rfpg", "ddpg", "ddpg_goal"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
+    # Both lakes, paper protocol: RFPG against the baseline to beat, DDPG with a practitioner's hand-shaped reward
+    "horizon": Suite(
+        ("rfpg", "ddpg_goal"),
+        (LAKE4, LAKE8),
+        (0, 1, 2, 3, 4),
+        {LAKE4: 20_000, LAKE8: 40_000},
+        n_evaluations=20,
+        eval_episodes=50,
+    ),
+    "paper": Suite(
+        ("rfpg", "ddpg", "ddpg_shaped", "td3", "sac"),
+        (LAKE4, LAKE8),
+        (0, 1, 2, 3, 4),
+        {LAKE4: 20_000, LAKE8: 40_000},
+        n_evaluations=20,
+        eval_episodes=50,
+    ),
+    # Claim (2) of §3.2: RFPG, which has no reward, against DDPG under four reward designs
+    "rewards": Suite(
+        ("rfpg", "ddpg", "ddpg_shaped", "ddpg_shaped_weak", "ddpg_shaped_l1"),
+        (LAKE4,),
+        (0, 1, 2),
+        {LAKE4: 20_000},
+        n_evaluations=10,
+        eval_episodes=50,
+    ),
+    # Claim (3) of §3.2: experience pools of 1000 and 5000 transitions, and one that keeps every step
+    "buffers": Suite(
+        ("rfpg_buffer_1000", "rfpg_buffer_5000", "rfpg", "ddpg_buffer_1000", "ddpg_buffer_5000", "ddpg"),
+        (LAKE4,),
+        (0, 1, 2),
+        {LAKE4: 20_000},
+        n_evaluations=10,
+        eval_episodes=50,
+    ),
+    # Reward-free on Gymnasium's own tasks: RFPG reads only w, the baselines the env's reward
+    "gym": Suite(
+        ("rfpg", "rfpg_ou", "ddpg_env", "ddpg_ou"),
+        (MOUNTAIN_CAR, CARTPOLE),
+        (0, 1, 2),
+        {MOUNTAIN_CAR: 50_000, CARTPOLE: 20_000},
+        n_evaluations=10,
+        eval_episodes=10,
+    ),
+    # Unseen lakes: generate_random_map lakes of two sizes at two speeds, one training seed per map
+    "random_lakes": Suite(
+        ("rfpg", "ddpg_goal"),
+        tuple(RANDOM_LAKES),
+        (0,),
+        {name: 20_000 if task.env_kwargs["size"] == 6 else 30_000 for name, task in RANDOM_LAKES.items()},
+        n_evaluations=10,
+        eval_episodes=50,
+    ),
+    # The baselines a user would really pick (issue 10), on the paper's protocol: a reward that keeps the optimum,
+    # hindsight experience replay on the goal-conditioned lakes, and sb3-contrib's TQC and CrossQ on the sparse reward.
+    # RFPG and the hand-shaped DDPG on the same protocol are the horizon suite's rows. This suite has not been run yet
+    "baselines": Suite(
+        ("ddpg_potential", "sac_her", "tqc_her", "ddpg_her", "td3_her", "tqc", "crossq"),
+        (LAKE4, LAKE8),
+        (0, 1, 2, 3, 4),
+        {LAKE4: 20_000, LAKE8: 40_000},
+        n_evaluations=20,
+        eval_episodes=50,
+    ),
+    # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
+    "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
+    "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
+    # For the tests: every code path in seconds, with learning switched on early
+    "smoke": Suite(
+        ("rfpg", "ddpg"),
+        (LAKE4, SMOKE_LAKE),
+        (0,),
+        {LAKE4: 400, SMOKE_LAKE: 400},
+        n_evaluations=2,
+        eval_episodes=2,
+        hyperparams={"learning_starts": "100"},
+    ),
+}

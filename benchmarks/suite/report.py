@@ -1,0 +1,170 @@
+"""The suite's ``summary.md``: the summary, per-seed diagnosis and aggregate tables, and the figures."""
+
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.suite.plots import plot_learning_curves, plot_value_maps, plot_value_maps_per_seed
+from benchmarks.suite.registry import ALGORITHMS, BOOTSTRAP_REPS, LAKES, SUCCESS_THRESHOLD, Suite
+from benchmarks.suite.results import evaluation_curves, load_evaluations, steps_to_success, training_success, write_csv
+from benchmarks.suite.runner import Run, is_done, training_seconds_per_1000, zoo_folder
+from benchmarks.suite.statistics import iqm_with_ci
+
+
+def summary_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path) -> list[str]:
+    rows = []
+    for (key, env_id), runs in results.items():
+        evaluations = [evaluation for _, evaluation in runs]
+        timesteps, success = evaluation_curves(evaluations, "success_rate")
+        _, returns = evaluation_curves(evaluations, "mean_return")
+        final_success, final_return = 100 * success[:, -1], returns[:, -1]
+        iqm, low, high = iqm_with_ci(final_success[:, None])
+        to_success = np.array([steps_to_success(timesteps, curve) for curve in success])
+        n_reached = int(np.isfinite(to_success).sum())
+        reached = (
+            f"{np.nanmean(to_success):.0f} ({n_reached}/{len(runs)} seeds)" if n_reached else f"not reached (0/{len(runs)})"
+        )
+        seconds = np.nanmean([training_seconds_per_1000(run, output) for run, _ in runs])
+        rows.append(
+            f"| {ALGORITHMS[key].label} | {env_id} | {runs[0][0].n_timesteps} | {len(runs)} | "
+            f"{final_success.mean():.0f} ± {final_success.std():.0f} | {iqm:.0f} [{low:.0f}, {high:.0f}] | "
+            f"{final_return.mean():.2f} ± {final_return.std():.2f} | {reached} | {seconds:.2f} |"
+        )
+    return rows
+
+
+def diagnosis_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path) -> list[str]:
+    """
+    Per run on a lake: the final success, where the last evaluation's episodes ended (the eval env's return r = w
+    is +1 at the goal, -1 in a hole and 0 at the time limit) and how often the training episodes reached the goal.
+    """
+    rows = []
+    for (key, env_id), runs in results.items():
+        for run, evaluation in runs:
+            folder = zoo_folder(run, output)
+            if run.gym_id not in LAKES or folder is None:
+                continue
+            with np.load(folder / "evaluations.npz") as data:
+                last = data["results"][-1]
+            goal, hole, timeout = (100 * float(ended.mean()) for ended in (last > 0.5, last < -0.5, np.abs(last) <= 0.5))
+            overall, recent = training_success(run, output)
+            to_success = steps_to_success(evaluation["timesteps"], evaluation["success_rate"])
+            rows.append(
+                f"| {ALGORITHMS[key].label} | {env_id} | {run.seed} | {100 * evaluation['success_rate'][-1]:.0f} | "
+                f"{goal:.0f} / {hole:.0f} / {timeout:.0f} | {100 * overall:.0f} | {100 * recent:.0f} | "
+                f"{f'{to_success:.0f}' if np.isfinite(to_success) else 'not reached'} |"
+            )
+    return rows
+
+
+def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]) -> list[str]:
+    """IQM of the final success over every env and seed, per algorithm (envs with the same seeds only)."""
+    rows = []
+    for key in dict.fromkeys(key for key, _ in results):
+        per_env = [results.get((key, env_id)) for env_id in env_ids]
+        if any(runs is None for runs in per_env) or len({len(runs) for runs in per_env if runs}) != 1:
+            continue
+        scores = np.array(
+            [[100 * evaluation["success_rate"][-1] for _, evaluation in runs] for runs in per_env if runs]
+        ).T  # (n_seeds, n_envs)
+        iqm, low, high = iqm_with_ci(scores)
+        rows.append(f"| {ALGORITHMS[key].label} | {scores.shape[1]} | {scores.shape[0]} | {iqm:.0f} [{low:.0f}, {high:.0f}] |")
+    return rows
+
+
+def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: int, command: str | None = None) -> str:
+    """Write the CSVs, the figures and ``summary.md`` from the finished runs; returns the summary."""
+    import gymnasium
+    import rl_zoo3
+    import stable_baselines3
+    import torch as th
+
+    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]] = {}
+    for run in runs:
+        if not is_done(run, output):
+            continue
+        evaluation = load_evaluations(run, output)
+        write_csv(output / "evaluations" / f"{run.key}_{run.env_id}_seed{run.seed}.csv", evaluation)
+        results.setdefault((run.key, run.env_id), []).append((run, evaluation))
+
+    example = runs[0]
+    lakes = all(run.gym_id in LAKES for run in runs)
+    lines = [
+        f"# Benchmark suite `{suite_name}`",
+        "",
+        f"Written by `{command or f'python -m benchmarks.suite --suite {suite_name}'}` "
+        f"({sum(len(finished) for finished in results.values())}/{len(runs)} runs finished, {jobs} at a time, "
+        f"one torch thread each, {os.cpu_count()} CPU cores, {platform.machine()}; "
+        f"Stable-Baselines3 {stable_baselines3.__version__}, RL Zoo {rl_zoo3.__version__}, Gymnasium {gymnasium.__version__}, "
+        f"torch {th.__version__}).",
+        "",
+        *(
+            [
+                "Every algorithm trains from random starts (`env_kwargs: {start: random}`, configs in "
+                f"`benchmarks/hyperparams/`) and is evaluated every n_timesteps / {suite.n_evaluations} steps by the zoo's "
+                f"`EvalCallback`: {example.eval_episodes} episodes of the deterministic policy from the fixed start, "
+                "10 % slip, sparse reward r = w (also for the shaped DDPG).",
+            ]
+            if lakes
+            else [
+                "RFPG reads only the state quantity w of `StateQuantityWrapper` (`envs/reward_free.py`); the other "
+                "algorithms train on the env's own reward (configs in `benchmarks/hyperparams/`). Each is evaluated every "
+                f"n_timesteps / {suite.n_evaluations} steps by the zoo's `EvalCallback`: {example.eval_episodes} episodes "
+                "of the deterministic policy; success is w = 1 at the end of an episode, or for an env without targets "
+                "(CartPole) reaching the time limit.",
+            ]
+        ),
+        "",
+        "- **success**: the last evaluation's success rate, mean ± std over seeds; **IQM**: its interquartile mean over "
+        f"seeds with a 95 % stratified bootstrap CI (rliable, {BOOTSTRAP_REPS} resamples).",
+        "- **return**: the last evaluation's mean episode return "
+        + ("with r = w (+1 goal, -1 hole, 0 time limit), mean ± std." if lakes else "with the env's own reward, mean ± std."),
+        f"- **steps to {100 * SUCCESS_THRESHOLD:.0f} %**: the first evaluation with a success rate of at least "
+        f"{100 * SUCCESS_THRESHOLD:.0f} %, mean over the seeds that reached it.",
+        "- **s / 1000 steps**: training wall time per 1000 env steps from the Monitor log, evaluations included.",
+        "",
+        "| algo | env_id | n_timesteps | seeds | success (%) | IQM success (%) [95 % CI] "
+        f"| return{' (r = w)' if lakes else ''} "
+        f"| steps to {100 * SUCCESS_THRESHOLD:.0f} % | s / 1000 steps |",
+        "|---|---|---|---|---|---|---|---|---|",
+        *summary_rows(results, output),
+    ]
+    env_ids = list(dict.fromkeys(env_id for _, env_id in results))
+    if len(env_ids) > 1:
+        lines += [
+            "",
+            f"## IQM of the final success over all {'lakes' if lakes else 'envs'} and seeds",
+            "",
+            "| algo | envs | seeds | IQM success (%) [95 % CI] |",
+            "|---|---|---|---|",
+            *aggregate_rows(results, env_ids),
+        ]
+    diagnosis = diagnosis_rows(results, output)
+    if diagnosis:
+        lines += [
+            "",
+            "## Per seed",
+            "",
+            "Where the last evaluation's episodes ended, and the share of the training episodes (from random starts, "
+            "with exploration) that reached the goal, over the whole run and over its last 100 episodes. "
+            "The value map of every RFPG seed is `value_maps_per_seed.png`.",
+            "",
+            f"| algo | env_id | seed | success (%) | goal / hole / time limit (%) | training success (%) "
+            f"| last 100 (%) | steps to {100 * SUCCESS_THRESHOLD:.0f} % |",
+            "|---|---|---|---|---|---|---|---|",
+            *diagnosis,
+        ]
+    if results:
+        plot_learning_curves(results, output / "learning_curves.png", lakes)
+        figures = ["![learning curves](learning_curves.png)"]
+        if plot_value_maps(results, output, output / "value_map.png"):
+            figures.append("![RFPG value and prediction error](value_map.png)")
+        if plot_value_maps_per_seed(results, output, output / "value_maps_per_seed.png"):
+            figures.append("![RFPG value per seed](value_maps_per_seed.png)")
+        lines += ["", *figures]
+    lines += ["", "Raw evaluations per run: `evaluations/<algo>_<env_id>_seed<seed>.csv`; the zoo's logs: `runs/`."]
+    summary = "\n".join(lines) + "\n"
+    (output / "summary.md").write_text(summary)
+    return summary
