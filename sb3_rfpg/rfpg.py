@@ -110,11 +110,12 @@ class RFPG(OffPolicyAlgorithm):
         value target (target policy smoothing, as in TD3); 0 disables it
     :param target_noise_clip: Limit for absolute value of the target policy smoothing noise
     :param n_action_samples: number of uniformly random actions compared with A(s) under G(P(s, .)) in the
-        policy-improvement term of the actor loss (and in the ``"best"`` value target); 0 (default) disables the
-        term: the actor loss is eq. 4 alone
+        policy-improvement term of the actor loss (and in the ``"best"`` value target): where G is flat and eq. 4 has
+        no gradient, the term still pulls A(s) towards the best of them when it beats A(s). 0 disables the term: the
+        actor loss is eq. 4 alone
     :param improvement_coef: weight of the policy-improvement term
     :param improvement_batch_size: number of the batch's states that the policy-improvement term samples actions
-        for (the first ones: the batch is drawn at random); None uses the whole batch
+        for (the first ones: the batch is drawn at random), which bounds its cost; None uses the whole batch
     :param policy_delay: the action network and both targets are updated once every ``policy_delay`` gradient
         steps, P and G at every step (TD3's delayed policy updates); 1 updates all at every step, as Algorithm 1
         does. The default 2 learns as well (docs/algorithm.md) and takes a fifth less time per gradient step
@@ -168,9 +169,9 @@ class RFPG(OffPolicyAlgorithm):
         value_target: str = "predicted",
         target_policy_noise: float = 0.2,
         target_noise_clip: float = 0.5,
-        n_action_samples: int = 0,
+        n_action_samples: int = 16,
         improvement_coef: float = 1.0,
-        improvement_batch_size: int | None = None,
+        improvement_batch_size: int | None = 64,
         policy_delay: int = 2,
         horizon: int = 5,
         target_batch_size: int = 16,

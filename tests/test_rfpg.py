@@ -938,7 +938,7 @@ def test_improvement_batch_size():
         model.learn(150)
         return parameters_to_vector(model.actor.parameters()).detach()
 
-    whole_batch = actor_after()
+    whole_batch = actor_after(improvement_batch_size=None)
     assert th.equal(actor_after(improvement_batch_size=TINY["batch_size"]), whole_batch)
     assert not th.equal(actor_after(improvement_batch_size=4), whole_batch)
 
