@@ -18,21 +18,24 @@ import numpy as np
 
 RESULTS = Path(__file__).parent / "results" / "ablation"
 
-# The defaults of version 0.2 (one-step value targets, no target replay, plain epsilon-greedy): the rows of
-# results/ablation/ and results/ablation_8x8/ that predate 0.3 were measured with them, and pin them
-V02 = {"horizon": 1, "target_batch_size": 0, "random_action_repeat": 1}
+# The defaults of version 0.2 (one-step value targets, no target replay, plain epsilon-greedy, no improvement term):
+# the rows of results/ablation/ and results/ablation_8x8/ that predate 0.3 were measured with them, and pin them
+V02 = {"horizon": 1, "target_batch_size": 0, "random_action_repeat": 1, "n_action_samples": 0}
+# The defaults of version 0.3 (no policy-improvement term): the rows of results/ablation_long_horizon/ that predate 0.4
+V03 = {"n_action_samples": 0}
 # The defaults before version 0.2 (policy_delay=1, for-loop Adam), with which the rows that pin them were measured
 ALGORITHM_1 = {**V02, "policy_delay": 1, "policy_kwargs": {"optimizer_kwargs": {}}}
 # Each variant: RFPG keyword arguments on top of the defaults
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
     "v0.2": V02,
+    "v0.3": V03,
     # Every network updated at every gradient step, as Algorithm 1 does
     "algorithm_1": ALGORITHM_1,
     "separate_special_loss": ALGORITHM_1,
     "sampled": {"value_target": "sampled", **ALGORITHM_1},
     "best": {"value_target": "best", "n_action_samples": 16, **V02},
-    "improvement": {"n_action_samples": 16, **ALGORITHM_1},
+    "improvement": {**ALGORITHM_1, "n_action_samples": 16},
     "policy_delay_2": {**V02, "policy_delay": 2, "policy_kwargs": {"optimizer_kwargs": {}}},
     "lr_3e-4": {"learning_rate": 3e-4, **V02},
     "big_value": {"policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [256, 256], "pn": [64, 64]}}, **V02},
@@ -50,13 +53,14 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "eps_0.0": {"exploration_rate": 0.0, **V02},
     # Version 0.3's long-horizon defaults, one at a time: the imagined horizon H, the learned end of episode
     # against the env's own W(s), the target replay and the temporally-extended exploration
-    **{f"horizon_{h}": {"horizon": h} for h in (1, 3, 10)},
-    "oracle_w": {},
-    "no_target_replay": {"target_batch_size": 0},
-    "no_repeat": {"random_action_repeat": 1},
-    "no_repeat_eps_0.3": {"random_action_repeat": 1, "exploration_rate": 0.3},
-    "improvement_16": {"n_action_samples": 16},
+    **{f"horizon_{h}": {**V03, "horizon": h} for h in (1, 3, 10)},
+    "oracle_w": V03,
+    "no_target_replay": {**V03, "target_batch_size": 0},
+    "no_repeat": {**V03, "random_action_repeat": 1},
+    "no_repeat_eps_0.3": {**V03, "random_action_repeat": 1, "exploration_rate": 0.3},
     "v0.2_repeat": {**V02, "random_action_repeat": 100},
+    # Version 0.4's plateau remedy, the policy-improvement term: over the whole batch instead of 64 states
+    "improvement_whole_batch": {"improvement_batch_size": None},
 }
 
 
@@ -180,9 +184,13 @@ def main() -> None:
     parser.add_argument("--eval-episodes", type=int, default=50)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--output", type=Path, default=RESULTS)
+    parser.add_argument("--summary-only", action="store_true", help="only rewrite summary.md from the results there")
     args = parser.parse_args()
 
     args.output.mkdir(parents=True, exist_ok=True)
+    if args.summary_only:
+        (args.output / "summary.md").write_text(summarise(args.output))
+        return
     with ProcessPoolExecutor(args.jobs) as pool:
         futures = {
             (variant, seed): pool.submit(run, variant, seed, args.env, args.steps, args.eval_freq, args.eval_episodes)

@@ -37,11 +37,13 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     # step, and the for-loop Adam
     **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
     "RFPG (target_batch_size=0)": (RFPG, {"target_batch_size": 0}),
-    "RFPG (n_action_samples=16)": (RFPG, {"n_action_samples": 16}),
+    # The policy-improvement term: off (0.3's defaults), and over the whole batch instead of its first 64 states
+    "RFPG (n_action_samples=0)": (RFPG, {"n_action_samples": 0}),
+    "RFPG (improvement_batch_size=None)": (RFPG, {"improvement_batch_size": None}),
     "RFPG (policy_delay=1)": (RFPG, {"policy_delay": 1}),
     "RFPG (unfused Adam)": (RFPG, {"policy_kwargs": {"optimizer_kwargs": {}}}),
-    # Version 0.2's defaults: one-step targets, no target replay, plain epsilon-greedy
-    "RFPG 0.2": (RFPG, {"horizon": 1, "target_batch_size": 0, "random_action_repeat": 1}),
+    # Version 0.2's defaults: one-step targets, no target replay, plain epsilon-greedy, no improvement term
+    "RFPG 0.2": (RFPG, {"horizon": 1, "target_batch_size": 0, "random_action_repeat": 1, "n_action_samples": 0}),
     "DDPG": (DDPG, NOISE),
     # What the fused Adam, RFPG's default, would do for DDPG: not stock, shown for a fair reading of the ratio
     "DDPG (fused Adam)": (DDPG, {**NOISE, "policy_kwargs": {"optimizer_kwargs": {"fused": True}}}),
