@@ -262,8 +262,10 @@ class RFPG(OffPolicyAlgorithm):
     def _setup_model(self) -> None:
         vec_normalize = self._vec_normalize_env
         if vec_normalize is not None and vec_normalize.norm_obs:
-            # The networks see normalised observations, bounded by clip_obs instead of the space's bounds
-            self.policy_kwargs.setdefault("observation_bounds", (-vec_normalize.clip_obs, vec_normalize.clip_obs))
+            # The networks see normalised observations, bounded by clip_obs instead of the space's bounds (on a copy:
+            # policy_kwargs is the caller's dict)
+            bounds = (-vec_normalize.clip_obs, vec_normalize.clip_obs)
+            self.policy_kwargs = {"observation_bounds": bounds, **self.policy_kwargs}
         super()._setup_model()
         self._create_aliases()
         self.exploration_schedule = FloatSchedule(self.exploration_rate)

@@ -586,6 +586,15 @@ def test_corrupt_model_file(tmp_path):
         RFPG.load(tmp_path / "bad_data.zip")
 
 
+def test_policy_kwargs_of_the_caller_are_left_as_they_are():
+    # Under VecNormalize the networks get the normalised bounds, on a copy of the caller's dict
+    policy_kwargs = dict(net_arch=[8])
+    env = VecNormalize(make_vec_env(ENV_ID, n_envs=1, seed=0), norm_obs=True, norm_reward=False)
+    model = RFPG("MlpPolicy", env, policy_kwargs=policy_kwargs, learning_starts=10)
+    assert model.policy_kwargs["observation_bounds"] == (-env.clip_obs, env.clip_obs)
+    assert policy_kwargs == dict(net_arch=[8])
+
+
 def test_unbounded_observation_space_builds_without_warnings():
     # A MuJoCo-like Box: infinite bounds (left as they are by the networks' normalisation) next to finite ones
     class Unbounded(gym.ObservationWrapper):
