@@ -4,7 +4,7 @@ The benchmark suites: algorithms x env ids x seeds through the zoo entry point `
 Run them with ``python -m benchmarks.suite`` (``cli.py`` lists the suites). The modules, by job:
 
 - ``registry``: what is benchmarked: the env ids and tasks, the algorithms and their configs, the suites;
-- ``runner``: how it runs: one subprocess per run, ``--jobs`` at a time, resumable;
+- ``runner``: how it runs: one Ray task per run (a subprocess of the zoo), on a local Ray or a cluster, resumable;
 - ``results``: reading a finished run's evaluations and Monitor log;
 - ``statistics``: rliable's interquartile mean and bootstrap CIs over seeds;
 - ``plots``: learning curves and RFPG's value maps;

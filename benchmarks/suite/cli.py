@@ -1,9 +1,11 @@
 """Run a benchmark suite, algorithms x env ids x seeds, through the zoo entry point ``benchmarks.train``, and report it.
 
-Each run is a subprocess ``python -m benchmarks.train ...`` (one torch thread), ``--jobs`` of them at a time. Every
-run on a lake trains from random starts (the configs in ``benchmarks/hyperparams/``) and is evaluated by the zoo's
-``EvalCallback`` from the fixed start with the sparse reward r = w. A finished run leaves ``result.json`` in its
-folder: a rerun skips it, and redoes a run that was killed or whose settings changed. The runner writes, under
+Each run is a Ray task with one CPU that runs ``python -m benchmarks.train ...`` (one torch thread) as a subprocess.
+By default the suite starts a local Ray with ``--jobs`` CPUs, on 127.0.0.1 only; ``--address HOST:PORT`` (or ``auto``)
+sends the same tasks to a running Ray cluster whose nodes share ``--output`` (see the README). Every run on a lake
+trains from random starts (the configs in ``benchmarks/hyperparams/``) and is evaluated by the zoo's ``EvalCallback``
+from the fixed start with the sparse reward r = w. A finished run leaves ``result.json`` in its folder: a rerun skips
+it, and redoes a run that was killed, lost with its Ray worker, or whose settings changed. The runner writes, under
 ``benchmarks/results/<suite>/``: ``summary.md``, ``learning_curves.png``, ``value_map.png`` (when RFPG is in the suite),
 ``evaluations/*.csv`` (one per run) and ``runs/`` (the zoo's log folders)::
 
@@ -17,6 +19,7 @@ folder: a rerun skips it, and redoes a run that was killed or whose settings cha
     python -m benchmarks.suite --suite mountain_car --jobs 2 # RFPG's defaults on MountainCar
     python -m benchmarks.suite --suite quick --n-timesteps 2000 --output /tmp/quick   # a shorter try
     python -m benchmarks.suite --suite quick --report-only   # rewrite the report from the finished runs
+    python -m benchmarks.suite --suite paper --address HOST:PORT --output /shared/results   # on a Ray cluster
 """
 
 import argparse
@@ -32,7 +35,15 @@ from benchmarks.suite.runner import execute, plan
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--suite", choices=sorted(SUITES), default="quick")
-    parser.add_argument("--jobs", type=int, default=os.cpu_count(), help="runs in parallel (default: the number of CPUs)")
+    parser.add_argument(
+        "--jobs", type=int, default=os.cpu_count(), help="runs in parallel on the local Ray (default: the number of CPUs)"
+    )
+    parser.add_argument(
+        "--address",
+        default=None,
+        help="a running Ray cluster, HOST:PORT or auto, to run on as many runs at a time as it has CPUs "
+        "(default: a local Ray with --jobs CPUs, on 127.0.0.1 only)",
+    )
     parser.add_argument("--output", type=Path, default=None, help="results folder (default: benchmarks/results/<suite>)")
     parser.add_argument("--n-timesteps", type=int, default=None, help="override the training steps of every run")
     parser.add_argument("--seeds", type=int, nargs="+", default=None, help="override the suite's seeds")
@@ -44,9 +55,10 @@ def main(argv: list[str] | None = None) -> None:
     output = (args.output or RESULTS / args.suite).resolve()
     output.mkdir(parents=True, exist_ok=True)
     runs = plan(suite, args.n_timesteps, tuple(args.seeds) if args.seeds else None)
-    failed = [] if args.report_only else execute(runs, output, max(args.jobs or 1, 1), args.progress_interval)
+    jobs = max(args.jobs or 1, 1)
+    failed = [] if args.report_only else execute(runs, output, jobs, args.progress_interval, args.address)
     command = " ".join(["python -m benchmarks.suite", *(sys.argv[1:] if argv is None else argv)])
-    print(report(args.suite, suite, runs, output, max(args.jobs or 1, 1), command))
+    print(report(args.suite, suite, runs, output, jobs, command, args.address))
     print(f"Written to {output}")
     if failed:
         sys.exit(f"{len(failed)} runs failed: {', '.join(run.name for run in failed)}; rerun to retry them")

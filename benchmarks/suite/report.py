@@ -74,8 +74,21 @@ def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.n
     return rows
 
 
-def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: int, command: str | None = None) -> str:
-    """Write the CSVs, the figures and ``summary.md`` from the finished runs; returns the summary."""
+def report(
+    suite_name: str,
+    suite: Suite,
+    runs: list[Run],
+    output: Path,
+    jobs: int,
+    command: str | None = None,
+    address: str | None = None,
+) -> str:
+    """
+    Write the CSVs, the figures and ``summary.md`` from the finished runs; returns the summary.
+
+    :param jobs: the runs at a time of the local Ray
+    :param address: the Ray cluster that ran the suite, in place of ``jobs``; None for a local Ray
+    """
     import gymnasium
     import rl_zoo3
     import stable_baselines3
@@ -95,7 +108,8 @@ def report(suite_name: str, suite: Suite, runs: list[Run], output: Path, jobs: i
         f"# Benchmark suite `{suite_name}`",
         "",
         f"Written by `{command or f'python -m benchmarks.suite --suite {suite_name}'}` "
-        f"({sum(len(finished) for finished in results.values())}/{len(runs)} runs finished, {jobs} at a time, "
+        f"({sum(len(finished) for finished in results.values())}/{len(runs)} runs finished, "
+        f"{f'{jobs} at a time' if address is None else f'on the Ray cluster at {address}'}, "
         f"one torch thread each, {os.cpu_count()} CPU cores, {platform.machine()}; "
         f"Stable-Baselines3 {stable_baselines3.__version__}, RL Zoo {rl_zoo3.__version__}, Gymnasium {gymnasium.__version__}, "
         f"torch {th.__version__}).",

@@ -1,19 +1,30 @@
-"""How a suite runs: each run is a subprocess ``python -m benchmarks.train ...``, ``--jobs`` at a time, that leaves
-``result.json`` when it finishes, so that a rerun skips it."""
+"""
+How a suite runs: each run is a Ray task with one CPU that starts the zoo entry point ``python -m benchmarks.train ...``
+as a subprocess (one torch thread) and leaves ``result.json`` in the run's folder once that has exited with 0, so that
+a rerun skips it.
+
+By default the suite starts a local Ray with ``--jobs`` CPUs, on 127.0.0.1 only; ``address`` sends the same tasks to a
+running Ray cluster (``ray start``), whose nodes write to one output folder on a shared disk.
+"""
 
 import hashlib
 import json
+import logging
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+from tqdm import tqdm
 
 from benchmarks.suite.registry import ALGORITHMS, LAKE_MONITOR_KWARGS, LAKES, ROOT, TASKS, Algorithm, Suite
 from benchmarks.zoo import HYPERPARAMS
@@ -145,10 +156,11 @@ def is_done(run: Run, output: Path) -> bool:
 def monitor_steps(run: Run, output: Path) -> tuple[int, float, float]:
     """Env steps of the finished training episodes and the Monitor's clock: (steps, first t, last t) in seconds."""
     folder = zoo_folder(run, output)
-    path = None if folder is None else folder / "0.monitor.csv"
-    if path is None or not path.is_file():
+    try:
+        text = "" if folder is None else (folder / "0.monitor.csv").read_text()
+    except OSError:  # not written yet, or removed by a retry of the run
         return 0, 0.0, 0.0
-    rows = [line.split(",") for line in path.read_text().splitlines()[2:] if line.count(",") >= 2]
+    rows = [line.split(",") for line in text.splitlines()[2:] if line.count(",") >= 2]
     try:
         lengths = [int(row[1]) for row in rows]
         times = [float(row[2]) for row in rows]
@@ -177,65 +189,167 @@ def _duration(seconds: float) -> str:
     return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
 
 
-def execute(runs: list[Run], output: Path, jobs: int, progress_interval: float = 15.0) -> list[Run]:
+# Ray runs a task again when its worker or its node is lost (not when its run fails), at most this many times
+MAX_RETRIES = 2
+# What every run's subprocess gets on top of its worker's environment: one thread for torch and the BLAS, no display
+TRAIN_ENVIRON = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+LOG_TAIL = 15
+
+
+def train_run(run: Run, output: Path) -> dict[str, Any]:
     """
-    Run the unfinished runs, ``jobs`` at a time, and print progress. Returns the runs that failed.
+    One run, as the body of a Ray task: ``run.command`` as a subprocess that logs to ``train.log`` in the run's folder,
+    then ``result.json`` there once the subprocess has exited with 0 and left its evaluations. The command is built
+    where the task runs, with that node's interpreter and checkout: the nodes of a cluster may keep the project
+    anywhere, but must see ``output`` at the same path.
+
+    :param run: the run
+    :param output: the suite's output folder
+    :return: the attempt's ``returncode``, ``wall_s``, ``node_id``, ``hostname`` and ``worker_pid`` (which
+        ``result.json`` keeps too), and ``log_tail``: the last lines of its log when it failed (so that the driver
+        needs no access to the folder to show them)
+    """
+    import ray
+
+    folder = run.folder(output)
+    # A folder without a marker is a killed, lost or outdated attempt: start afresh
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.mkdir(parents=True)
+    node = {"node_id": ray.get_runtime_context().get_node_id(), "hostname": socket.gethostname(), "worker_pid": os.getpid()}
+    command = run.command(output)
+    environ = {**os.environ, **TRAIN_ENVIRON}
+    start = time.monotonic()
+    with (folder / "train.log").open("w") as log:
+        process = subprocess.Popen(command, cwd=ROOT, env=environ, stdout=log, stderr=subprocess.STDOUT)
+        try:
+            returncode = process.wait()
+        except BaseException:
+            # ray.cancel raises KeyboardInterrupt in the task: the run stops with it
+            process.terminate()
+            process.wait()
+            raise
+    wall = time.monotonic() - start
+    zoo = zoo_folder(run, output)
+    if returncode == 0 and zoo is not None and (zoo / "evaluations.npz").is_file():
+        result = {"run": asdict(run), "wall_s": wall, "command": command, **node}
+        # Renamed into place, so that no reader on a shared disk sees half a marker
+        partial = folder / "result.json.partial"
+        partial.write_text(json.dumps(result, indent=2))
+        partial.replace(folder / "result.json")
+        return {"returncode": 0, "wall_s": wall, **node, "log_tail": []}
+    tail = (folder / "train.log").read_text().splitlines()[-LOG_TAIL:]
+    return {"returncode": returncode, "wall_s": wall, **node, "log_tail": tail}
+
+
+@contextmanager
+def ray_session(jobs: int, address: str | None = None) -> Iterator[float]:
+    """
+    Start a local Ray, or connect to a cluster, for the ``with`` block; yields the seconds that ``ray.init`` took.
+
+    The local Ray listens on 127.0.0.1 only: ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0``, read when ray is imported, keeps
+    Ray from swapping the loopback address for the machine's own, which on Linux it does even for
+    ``--node-ip-address=127.0.0.1``; the price is a single node. Token authentication is on (``RAY_AUTH_MODE=token``
+    unless set otherwise), with the token of ``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH`` or ``~/.ray/auth_token``,
+    which a local Ray makes when missing. Neither sends usage stats, and the local Ray starts no dashboard.
+
+    :param jobs: the CPUs of the local Ray, hence its runs at a time; unused with ``address``
+    :param address: ``auto`` or ``HOST:PORT`` of a running cluster that this machine is a node of; None for a local Ray
+    """
+    environ = {"RAY_USAGE_STATS_ENABLED": "0", "RAY_AUTH_MODE": os.environ.get("RAY_AUTH_MODE", "token")}
+    if address is None:
+        environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+    previous = {key: os.environ.get(key) for key in environ}
+    os.environ.update(environ)
+    import ray
+
+    try:
+        start = time.monotonic()
+        if address is None:
+            ray.init(num_cpus=jobs, include_dashboard=False, logging_level=logging.WARNING, log_to_driver=False)
+        else:
+            ray.init(address=address, logging_level=logging.WARNING, log_to_driver=False)
+        seconds = time.monotonic() - start
+        if address is None and (addresses := {node["NodeManagerAddress"] for node in ray.nodes()}) != {"127.0.0.1"}:
+            raise RuntimeError(
+                f"The local Ray is on {', '.join(sorted(addresses))}, not on 127.0.0.1 only: ray was imported before "
+                "benchmarks.suite set RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0; import it later, or set that variable first"
+            )
+        yield seconds
+    finally:
+        ray.shutdown()
+        for key, value in previous.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def _outcome(ref: Any) -> dict[str, Any]:
+    """The outcome of a finished task, as ``train_run`` returns it; that of a failed task names Ray's error as its code."""
+    import ray
+
+    try:
+        return ray.get(ref)
+    except ray.exceptions.RayError as error:
+        # Its worker or node was lost more than MAX_RETRIES times, or the task raised
+        return {"returncode": type(error).__name__, "log_tail": str(error).splitlines()[-LOG_TAIL:]}
+
+
+def execute(
+    runs: list[Run], output: Path, jobs: int, progress_interval: float = 15.0, address: str | None = None
+) -> list[Run]:
+    """
+    Run the unfinished runs as Ray tasks, one CPU each, with a progress bar over the finished ones and a line for
+    each run that finishes or fails. Returns the runs that failed; a rerun retries them.
+
+    :param runs: the suite's runs; those with a ``result.json`` of the same settings are skipped
+    :param output: the suite's output folder, on a disk that every node of a cluster shares
+    :param jobs: runs at a time on the local Ray; a cluster runs as many as it has CPUs
+    :param progress_interval: seconds between updates of the training steps that the bar shows
+    :param address: ``auto`` or ``HOST:PORT`` of a Ray cluster; None starts a local Ray with ``jobs`` CPUs
     """
     todo = [run for run in runs if not is_done(run, output)]
-    print(f"{len(runs) - len(todo)}/{len(runs)} runs already done, {len(todo)} to run, {jobs} at a time", flush=True)
-    total_steps = sum(run.n_timesteps for run in todo)
-    finished_steps = 0
-    pending = list(todo)
-    running: dict[subprocess.Popen, tuple[Run, float, Any]] = {}
+    print(f"{len(runs) - len(todo)}/{len(runs)} runs already done, {len(todo)} to run", flush=True)
+    if not todo:
+        return []
+    for run in todo:
+        # A folder without a marker is a killed or outdated run: its task starts it afresh, and the bar counts no old steps
+        shutil.rmtree(run.folder(output), ignore_errors=True)
     failed: list[Run] = []
-    start = last_report = time.monotonic()
-    environ = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
-    try:
-        while pending or running:
-            while pending and len(running) < jobs:
-                run = pending.pop(0)
-                folder = run.folder(output)
-                # A folder without a marker is a killed or outdated run: start it afresh
-                shutil.rmtree(folder, ignore_errors=True)
-                folder.mkdir(parents=True)
-                log = (folder / "train.log").open("w")
-                process = subprocess.Popen(run.command(output), cwd=ROOT, env=environ, stdout=log, stderr=subprocess.STDOUT)
-                running[process] = (run, time.monotonic(), log)
-                print(f"started  {run.name} ({run.n_timesteps} steps), log: {folder / 'train.log'}", flush=True)
-            time.sleep(0.5)
-            for process in [process for process in running if process.poll() is not None]:
-                run, started, log = running.pop(process)
-                log.close()
-                wall = time.monotonic() - started
-                finished_steps += run.n_timesteps
-                folder = zoo_folder(run, output)
-                if process.returncode == 0 and folder is not None and (folder / "evaluations.npz").is_file():
-                    result = {"run": asdict(run), "wall_s": wall, "command": run.command(output)}
-                    (run.folder(output) / "result.json").write_text(json.dumps(result, indent=2))
-                    print(f"finished {run.name} in {_duration(wall)}", flush=True)
-                else:
-                    failed.append(run)
-                    tail = (run.folder(output) / "train.log").read_text().splitlines()[-15:]
-                    print(f"FAILED   {run.name} (exit code {process.returncode}):", *tail, sep="\n    ", flush=True)
-            now = time.monotonic()
-            if running and now - last_report >= progress_interval:
-                last_report = now
-                partial = [(run, monitor_steps(run, output)[0]) for run, _, _ in running.values()]
-                done_steps = finished_steps + sum(steps for _, steps in partial)
-                elapsed = now - start
-                eta = elapsed * (total_steps - done_steps) / done_steps if done_steps > 0 else float("nan")
-                states = ", ".join(f"{run.name} {steps}/{run.n_timesteps}" for run, steps in partial)
-                print(
-                    f"[{_duration(elapsed)}] {len(todo) - len(pending) - len(running)}/{len(todo)} runs finished | {states} | "
-                    f"{100 * done_steps / total_steps:.0f} % of the steps, about {_duration(eta) if eta == eta else '?'} left",
-                    flush=True,
-                )
-    except BaseException:
-        # Ctrl-C or a bug of the runner: stop the runs it started, which the next call redoes
-        for process in running:
-            process.terminate()
-        for process in running:
-            process.wait()
-        print("Stopped: the unfinished runs will be redone next time", flush=True)
-        raise
+    with ray_session(jobs, address) as seconds:
+        import ray
+
+        nodes = [node for node in ray.nodes() if node["Alive"]]
+        cpus = int(ray.cluster_resources().get("CPU", 0))
+        where = "a local Ray on 127.0.0.1" if address is None else f"the Ray cluster at {address}"
+        print(f"Ray: {where}, {cpus} CPUs on {len(nodes)} node(s); ray.init took {seconds:.1f} s", flush=True)
+        task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(train_run)
+        pending = {task.options(name=run.name).remote(run, output): run for run in todo}
+        total_steps = sum(run.n_timesteps for run in todo)
+        finished_steps = 0
+        try:
+            with tqdm(total=len(todo), unit="run", desc="runs", dynamic_ncols=True) as bar:
+                while pending:
+                    ready, _ = ray.wait(list(pending), num_returns=1, timeout=progress_interval)
+                    for ref in ready:
+                        run = pending.pop(ref)
+                        outcome = _outcome(ref)
+                        finished_steps += run.n_timesteps
+                        if outcome["returncode"] == 0:
+                            node = f"{outcome['hostname']}, node {outcome['node_id'][:8]}"
+                            tqdm.write(f"finished {run.name} in {_duration(outcome['wall_s'])} ({node})")
+                        else:
+                            failed.append(run)
+                            code = outcome["returncode"]
+                            header = f"FAILED   {run.name} ({f'exit code {code}' if isinstance(code, int) else code}):"
+                            tqdm.write("\n    ".join([header, *outcome["log_tail"]]))
+                        bar.update()
+                    steps = finished_steps + sum(monitor_steps(run, output)[0] for run in pending.values())
+                    bar.set_postfix_str(f"{steps}/{total_steps} steps, {len(failed)} failed")
+        except BaseException:
+            # Ctrl-C or a bug of the runner: cancel the tasks (which stops their runs); the next call redoes them
+            for ref in pending:
+                ray.cancel(ref)
+            print("Stopped: the unfinished runs will be redone next time", flush=True)
+            raise
     return failed
