@@ -299,3 +299,13 @@ def test_planner_path_goes_around_the_holes():
         planner.shortest_path(np.array([list("SH"), list("HG")]))
     outcomes = planner.planner_outcomes(LAKE, {}, episodes=10)
     assert outcomes["goal"] >= 0.9 and sum(outcomes.values()) == pytest.approx(1.0)
+
+
+def test_probability_of_improvement():
+    from benchmarks.suite.statistics import probability_of_improvement_with_ci
+
+    better, worse = np.array([[100.0, 90.0], [98.0, 96.0]]), np.array([[50.0, 0.0], [60.0, 80.0], [0.0, 10.0]])
+    assert probability_of_improvement_with_ci(better, worse)[0] == 1.0
+    assert probability_of_improvement_with_ci(worse, better)[0] == 0.0
+    point, low, high = probability_of_improvement_with_ci(better, better)
+    assert point == 0.5 and low <= 0.5 <= high

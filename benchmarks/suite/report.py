@@ -10,7 +10,7 @@ from benchmarks.suite.plots import plot_learning_curves, plot_value_maps, plot_v
 from benchmarks.suite.registry import ALGORITHMS, BOOTSTRAP_REPS, LAKES, SUCCESS_THRESHOLD, Suite
 from benchmarks.suite.results import evaluation_curves, load_evaluations, steps_to_success, training_success, write_csv
 from benchmarks.suite.runner import Run, is_done, training_seconds_per_1000, zoo_folder
-from benchmarks.suite.statistics import iqm_with_ci
+from benchmarks.suite.statistics import iqm_with_ci, probability_of_improvement_with_ci
 
 
 def summary_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path) -> list[str]:
@@ -71,6 +71,28 @@ def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.n
         ).T  # (n_seeds, n_envs)
         iqm, low, high = iqm_with_ci(scores)
         rows.append(f"| {ALGORITHMS[key].label} | {scores.shape[1]} | {scores.shape[0]} | {iqm:.0f} [{low:.0f}, {high:.0f}] |")
+    return rows
+
+
+def improvement_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]) -> list[str]:
+    """P(RFPG > X) on the final success, over the envs that RFPG and X both finished, for every other algorithm X."""
+    if not any(key == "rfpg" for key, _ in results):
+        return []
+
+    def scores(key: str, tasks: list[str]) -> np.ndarray:
+        # Stratified by task: (n_seeds, n_tasks), with as many seeds on every task
+        finals = [[100 * evaluation["success_rate"][-1] for _, evaluation in results[(key, env_id)]] for env_id in tasks]
+        return np.array(finals).T
+
+    rows = []
+    for key in dict.fromkeys(key for key, _ in results):
+        tasks = [env_id for env_id in env_ids if (key, env_id) in results and ("rfpg", env_id) in results]
+        if key == "rfpg" or not tasks:
+            continue
+        if len({len(results[(name, env_id)]) for name in (key, "rfpg") for env_id in tasks}) != 1:
+            continue
+        probability, low, high = probability_of_improvement_with_ci(scores("rfpg", tasks), scores(key, tasks))
+        rows.append(f"| {ALGORITHMS[key].label} | {len(tasks)} | {probability:.2f} [{low:.2f}, {high:.2f}] |")
     return rows
 
 
@@ -154,6 +176,20 @@ def report(
             "| algo | envs | seeds | IQM success (%) [95 % CI] |",
             "|---|---|---|---|",
             *aggregate_rows(results, env_ids),
+        ]
+    improvement = improvement_rows(results, env_ids)
+    if improvement:
+        lines += [
+            "",
+            "## Probability of improvement",
+            "",
+            "P(RFPG > X): the probability that a run of RFPG ends with a higher success than a run of X on the same "
+            "env (ties count half), averaged over the envs, with a 95 % stratified bootstrap CI (rliable's "
+            f"`probability_of_improvement`, {BOOTSTRAP_REPS} resamples). 0.5 is level; above 0.5 RFPG is ahead.",
+            "",
+            "| X | envs | P(RFPG > X) [95 % CI] |",
+            "|---|---|---|",
+            *improvement,
         ]
     diagnosis = diagnosis_rows(results, output)
     if diagnosis:

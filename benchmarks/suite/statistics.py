@@ -21,3 +21,24 @@ def iqm_with_ci(scores: np.ndarray) -> tuple[float, float, float]:
             random_state=np.random.RandomState(0),
         )
     return float(point["scores"][0]), float(interval["scores"][0, 0]), float(interval["scores"][1, 0])
+
+
+def probability_of_improvement_with_ci(scores_x: np.ndarray, scores_y: np.ndarray) -> tuple[float, float, float]:
+    """
+    P(X > Y): the probability that a run of X beats a run of Y on a task, averaged over the tasks (ties count half;
+    rliable's ``probability_of_improvement``, Agarwal et al., 2021), with its 95 % stratified bootstrap CI.
+
+    :param scores_x: shape (n_runs of X, n_tasks)
+    :param scores_y: shape (n_runs of Y, n_tasks)
+    """
+    from rliable import library, metrics
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        point, interval = library.get_interval_estimates(
+            {"pair": [scores_x, scores_y]},
+            lambda x, y: np.array([metrics.probability_of_improvement(x, y)]),
+            reps=BOOTSTRAP_REPS,
+            random_state=np.random.RandomState(0),
+        )
+    return float(point["pair"][0]), float(interval["pair"][0, 0]), float(interval["pair"][1, 0])
