@@ -61,7 +61,7 @@ def test_hyperparams_files(config):
             assert entry["learning_starts"] == 1000
             assert entry["n_timesteps"] == (20_000 if env_id in (LAKE, suite.GOAL_LAKES[LAKE]) else 40_000)
             assert entry["env_kwargs"]["start"] == "random"
-            designs = {"ddpg_goal": "goal_distance", "ddpg_potential": "potential"}
+            designs = {"ddpg_goal": "goal_distance", "ddpg_goal_w3": "goal_distance", "ddpg_potential": "potential"}
             reward = "shaped" if config.startswith("ddpg_shaped") else designs.get(config, "sparse")
             assert entry["env_kwargs"].get("reward", "sparse") == reward
         else:
@@ -224,6 +224,12 @@ def test_suite_smoke(tmp_path, capsys):
     capsys.readouterr()
     suite.main(["--suite", "smoke", "--jobs", "2", "--output", str(tmp_path)])
     assert "4/4 runs already done, 0 to run" in capsys.readouterr().out
+    # P(RFPG > DDPG) over both envs, and the reward-design section of a suite of designs on one env
+    assert "| DDPG (r = w) | 2 | " in summary and "## Probability of improvement" in summary
+    designs = replace(suite.SUITES["smoke"], env_ids=(LAKE,), reward_designs=True)
+    summary = suite.report("designs", designs, suite.plan(designs), tmp_path, jobs=2)
+    assert "## Sensitivity to the reward design" in summary and "| DDPG (r = w) | " in summary
+    assert (tmp_path / "reward_designs.png").stat().st_size > 0
 
 
 @pytest.mark.slow

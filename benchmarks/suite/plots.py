@@ -187,3 +187,33 @@ def plot_value_maps_per_seed(
     figure.savefig(path, dpi=90)
     plt.close(figure)
     return True
+
+
+def plot_reward_designs(designs: dict[str, list[float]], rfpg: list[float] | None, path: Path) -> None:
+    """
+    The final success of each reward design: a bar for the mean over seeds and a dot per seed, with RFPG's mean (no
+    reward at all) as a line.
+
+    :param designs: label -> final success per seed (%)
+    :param rfpg: RFPG's final success per seed (%), or None
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axis = plt.subplots(figsize=(1.4 * len(designs) + 2, 4))
+    positions = np.arange(len(designs))
+    axis.bar(positions, [np.mean(values) for values in designs.values()], color="tab:blue", alpha=0.5)
+    for position, values in zip(positions, designs.values(), strict=True):
+        axis.scatter(np.full(len(values), position), values, color="tab:blue", zorder=3, s=16)
+    if rfpg:
+        axis.axhline(np.mean(rfpg), color="tab:red", label=f"RFPG, no reward ({np.mean(rfpg):.0f} %)")
+        axis.legend(loc="lower right")
+    axis.set_xticks(positions, list(designs), rotation=30, ha="right", fontsize=8)
+    axis.set_ylabel("final success from the fixed start (%)")
+    axis.set_ylim(-5, 105)
+    axis.set_title("Success per reward design (bar: mean, dots: seeds)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)

@@ -86,6 +86,7 @@ ALGORITHMS = {
     "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
     # The reward a practitioner writes: r = 10 w - d / n per step
     "ddpg_goal": Algorithm("DDPG (hand-shaped r = 10 w - d/n)", "ddpg", "ddpg_goal.yml"),
+    "ddpg_goal_w3": Algorithm("DDPG (hand-shaped r = 3 w - d/n)", "ddpg", "ddpg_goal_w3.yml"),
     # Potential-based shaping with the geodesic distance to the goal (Ng et al., 1999): a design that keeps the optimum
     "ddpg_potential": Algorithm("DDPG (potential-based shaping)", "ddpg", "ddpg_potential.yml"),
     "td3": Algorithm("TD3 (r = w)", "td3", "td3.yml"),
@@ -124,6 +125,8 @@ class Suite:
     :param n_evaluations: evaluations per run, every ``n_timesteps // n_evaluations`` steps
     :param eval_episodes: episodes per evaluation
     :param hyperparams: ``-params`` overrides on top of the configs (zoo syntax: Python expressions)
+    :param reward_designs: the report compares the algorithms other than RFPG as reward designs of one learner
+        (claim (2)): the success per design, the best, the worst and the spread, and ``reward_designs.png``
     """
 
     algorithms: tuple[str, ...]
@@ -133,6 +136,7 @@ class Suite:
     n_evaluations: int
     eval_episodes: int
     hyperparams: dict[str, str] = field(default_factory=dict)
+    reward_designs: bool = False
 
 
 SUITES = {
@@ -155,9 +159,19 @@ SUITES = {
         n_evaluations=20,
         eval_episodes=50,
     ),
-    # Claim (2) of §3.2: RFPG, which has no reward, against DDPG under four reward designs
+    # Claim (2) of §3.2: RFPG, which has no reward, against DDPG under seven reward designs (the report's "Sensitivity
+    # to the reward design" gives each design's success, the best, the worst and the spread)
     "rewards": Suite(
-        ("rfpg", "ddpg", "ddpg_shaped", "ddpg_shaped_weak", "ddpg_shaped_l1"),
+        (
+            "rfpg",
+            "ddpg",
+            "ddpg_shaped",
+            "ddpg_shaped_weak",
+            "ddpg_shaped_l1",
+            "ddpg_goal",
+            "ddpg_goal_w3",
+            "ddpg_potential",
+        ),
         (LAKE4,),
         (0, 1, 2),
         {LAKE4: 20_000},

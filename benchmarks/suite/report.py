@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.suite.plots import plot_learning_curves, plot_value_maps, plot_value_maps_per_seed
+from benchmarks.suite.plots import plot_learning_curves, plot_reward_designs, plot_value_maps, plot_value_maps_per_seed
 from benchmarks.suite.registry import ALGORITHMS, BOOTSTRAP_REPS, LAKES, SUCCESS_THRESHOLD, Suite
 from benchmarks.suite.results import evaluation_curves, load_evaluations, steps_to_success, training_success, write_csv
 from benchmarks.suite.runner import Run, is_done, training_seconds_per_1000, zoo_folder
@@ -191,6 +191,32 @@ def report(
             "|---|---|---|",
             *improvement,
         ]
+    designs = {
+        ALGORITHMS[key].label: [100 * evaluation["success_rate"][-1] for _, evaluation in runs]
+        for (key, _), runs in results.items()
+        if key != "rfpg"
+    }
+    rfpg_runs = results.get(("rfpg", env_ids[0]), []) if env_ids else []
+    rfpg = [100 * evaluation["success_rate"][-1] for _, evaluation in rfpg_runs]
+    if suite.reward_designs and len(env_ids) == 1 and designs:
+        means = {label: float(np.mean(values)) for label, values in designs.items()}
+        best, worst = max(means, key=means.__getitem__), min(means, key=means.__getitem__)
+        lines += [
+            "",
+            "## Sensitivity to the reward design",
+            "",
+            "The final success of each reward design, per seed, and how far it moves with the design: a choice that "
+            "RFPG, which reads no reward, never has to make.",
+            "",
+            "| design | success per seed (%) | mean (%) |",
+            "|---|---|---|",
+            *(f"| {label} | {', '.join(f'{v:.0f}' for v in runs)} | {means[label]:.0f} |" for label, runs in designs.items()),
+            "",
+            f"Best: {best} ({means[best]:.0f} %); worst: {worst} ({means[worst]:.0f} %); spread of the means: "
+            f"{means[best] - means[worst]:.0f} points"
+            + (f". RFPG, with no reward: {', '.join(f'{v:.0f}' for v in rfpg)} % ({np.mean(rfpg):.0f} %)." if rfpg else "."),
+        ]
+        plot_reward_designs(designs, rfpg or None, output / "reward_designs.png")
     diagnosis = diagnosis_rows(results, output)
     if diagnosis:
         lines += [
@@ -213,6 +239,8 @@ def report(
             figures.append("![RFPG value and prediction error](value_map.png)")
         if plot_value_maps_per_seed(results, output, output / "value_maps_per_seed.png"):
             figures.append("![RFPG value per seed](value_maps_per_seed.png)")
+        if (output / "reward_designs.png").is_file() and suite.reward_designs:
+            figures.append("![success per reward design](reward_designs.png)")
         lines += ["", *figures]
     lines += ["", "Raw evaluations per run: `evaluations/<algo>_<env_id>_seed<seed>.csv`; the zoo's logs: `runs/`."]
     summary = "\n".join(lines) + "\n"
