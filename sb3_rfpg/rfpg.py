@@ -58,7 +58,8 @@ def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
     finally:
         if position is not None:
             path.seek(position)  # type: ignore[union-attr]
-    module = data.get("policy_class", {}).get("__module__", "") if isinstance(data.get("policy_class"), dict) else ""
+    policy_class = data.get("policy_class")
+    module = policy_class.get("__module__", "") if isinstance(policy_class, dict) else ""
     if module and not module.startswith("sb3_rfpg"):
         if module == "stable_baselines3.td3.policies":
             # SB3's DDPG is TD3 with every step delayed by one and no target noise clipping
