@@ -73,6 +73,8 @@ def test_every_suite_has_its_configs(name):
     # plan() reads the config entry of every run
     runs = suite.plan(suite.SUITES[name])
     assert len(runs) == len({(run.key, run.env_id, run.seed) for run in runs})
+    # Only claim (2)'s suite compares its baselines as reward designs of one learner
+    assert suite.SUITES[name].reward_designs == (name == "rewards")
     for run in runs:
         assert run.hyperparams == {**suite.SUITES[name].hyperparams, **run.algorithm.params}
         assert ("--eval-env-kwargs" in run.command(ROOT)) == (run.gym_id in suite.LAKES)

@@ -209,7 +209,7 @@ def plot_reward_designs(designs: dict[str, list[float]], rfpg: list[float] | Non
         axis.scatter(np.full(len(values), position), values, color="tab:blue", zorder=3, s=16)
     if rfpg:
         axis.axhline(np.mean(rfpg), color="tab:red", label=f"RFPG, no reward ({np.mean(rfpg):.0f} %)")
-        axis.legend(loc="lower right")
+        axis.legend(loc="upper left")
     axis.set_xticks(positions, list(designs), rotation=30, ha="right", fontsize=8)
     axis.set_ylabel("final success from the fixed start (%)")
     axis.set_ylim(-5, 105)

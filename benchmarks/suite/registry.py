@@ -177,6 +177,7 @@ SUITES = {
         {LAKE4: 20_000},
         n_evaluations=10,
         eval_episodes=50,
+        reward_designs=True,
     ),
     # Claim (3) of §3.2: experience pools of 1000 and 5000 transitions, and one that keeps every step
     "buffers": Suite(
