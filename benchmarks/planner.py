@@ -10,12 +10,14 @@ what a policy can reach on that lake, from the fixed start. Writes ``benchmarks/
 
 import argparse
 import collections
+from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
+from benchmarks.random_policy import episode_outcomes
 from benchmarks.suite import LAKE4, LAKE8, RANDOM_LAKES
 
 NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
@@ -51,19 +53,21 @@ def planner_outcomes(env_id: str, env_kwargs: dict, episodes: int) -> dict[str, 
     env = gym.make(env_id, **env_kwargs)
     lake = env.unwrapped
     waypoints = [np.array([column + 0.5, row + 0.5]) for row, column in shortest_path(lake.desc.astype(str))]
-    outcomes = {"goal": 0, "hole": 0, "time limit": 0}
-    for episode in range(episodes):
-        env.reset(seed=episode)
-        next_waypoint, terminated, truncated = 1, False, False
-        while not (terminated or truncated):
+
+    def new_policy() -> Callable[[np.ndarray], np.ndarray]:
+        next_waypoint = 1
+
+        def policy(obs: np.ndarray) -> np.ndarray:
+            nonlocal next_waypoint
             while next_waypoint < len(waypoints) - 1 and np.linalg.norm(waypoints[next_waypoint] - lake.position) < 0.25:
                 next_waypoint += 1
             offset = waypoints[next_waypoint] - lake.position
             distance = max(float(np.linalg.norm(offset)), 1e-6)
-            action = offset / distance * min(1.0, distance / lake.speed)
-            _, _, terminated, truncated, info = env.step(action.astype(np.float32))
-        outcomes["goal" if info["is_success"] else "hole" if terminated else "time limit"] += 1
-    return {key: value / episodes for key, value in outcomes.items()}
+            return (offset / distance * min(1.0, distance / lake.speed)).astype(np.float32)
+
+        return policy
+
+    return episode_outcomes(env, new_policy, episodes)
 
 
 def main() -> None:

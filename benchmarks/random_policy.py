@@ -6,6 +6,7 @@ Writes ``benchmarks/results/random_policy.md``::
 """
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 
 import gymnasium as gym
@@ -15,18 +16,29 @@ import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 ENV_IDS = ("ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0")
 
 
+def episode_outcomes(env: gym.Env, new_policy: Callable[[], Callable], episodes: int, seed: int = 0) -> dict[str, float]:
+    """
+    Fractions of episodes ending in the goal, a hole or the time limit.
+
+    :param env: a lake, reset with ``seed + episode`` before each episode
+    :param new_policy: makes the policy of one episode, a function of the observation that returns the action
+    """
+    outcomes = {"goal": 0, "hole": 0, "time limit": 0}
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=seed + episode)
+        policy = new_policy()
+        terminated = truncated = False
+        while not (terminated or truncated):
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+        outcomes["goal" if info["is_success"] else "hole" if terminated else "time limit"] += 1
+    return {key: value / episodes for key, value in outcomes.items()}
+
+
 def random_policy_outcomes(env_id: str, start: str, episodes: int, seed: int = 0) -> dict[str, float]:
     """Fractions of episodes of a uniformly random policy ending in the goal, a hole or the time limit."""
     env = gym.make(env_id, start=start)
     env.action_space.seed(seed)
-    outcomes = {"goal": 0, "hole": 0, "time limit": 0}
-    for episode in range(episodes):
-        env.reset(seed=seed + episode)
-        terminated = truncated = False
-        while not (terminated or truncated):
-            _, _, terminated, truncated, info = env.step(env.action_space.sample())
-        outcomes["goal" if info["is_success"] else "hole" if terminated else "time limit"] += 1
-    return {key: value / episodes for key, value in outcomes.items()}
+    return episode_outcomes(env, lambda: lambda obs: env.action_space.sample(), episodes, seed)
 
 
 def main() -> None:
