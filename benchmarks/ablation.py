@@ -61,6 +61,11 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "v0.2_repeat": {**V02, "random_action_repeat": 100},
     # Version 0.4's plateau remedy, the policy-improvement term: over the whole batch instead of 64 states
     "improvement_whole_batch": {"improvement_batch_size": None},
+    # Half the gradient steps: one every second env step (a replay ratio of 0.5)
+    "train_freq_2": {"train_freq": 2},
+    # Value targets raised to what the stored episode got from the state, with both replay ratios
+    "outcome_bound": {"outcome_bound": True},
+    "outcome_bound_train_freq_2": {"outcome_bound": True, "train_freq": 2},
 }
 
 

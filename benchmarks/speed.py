@@ -62,8 +62,6 @@ def make_model(name: str, env_id: str, learning_starts: int, seed: int) -> OffPo
         gym.make(env_id, start="random"),
         learning_starts=learning_starts,
         batch_size=BATCH_SIZE,
-        train_freq=1,
-        gradient_steps=1,
         policy_kwargs=policy_kwargs,
         seed=seed,
         device="cpu",

@@ -1,3 +1,4 @@
+from collections import deque
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -14,6 +15,10 @@ class StateQuantitySamples(NamedTuple):
     next_observations: th.Tensor
     dones: th.Tensor
     state_quantities: th.Tensor
+    # Steps from s to the special state that ended its stored segment (-1: not known yet, or a time-limit end)
+    steps_to_outcome: th.Tensor
+    # That special state's w: the outcome of the stored segment (0 where steps_to_outcome is -1)
+    outcomes: th.Tensor
 
 
 def read_state_quantities(infos: list[dict[str, Any]]) -> np.ndarray:
@@ -54,6 +59,12 @@ class StateQuantityReplayBuffer(ReplayBuffer):
     never reaches the algorithm. Samples are ``StateQuantitySamples``, which have no reward field.
     Time-limit truncation is not a terminal state (``handle_timeout_termination``), as in ``ReplayBuffer``.
 
+    The buffer also keeps the outcome of each stored segment: the w of the special state (a target, a failure or
+    a terminal state) that ended it and how many steps each of its transitions was from there, ``steps_to_outcome``
+    (1 for the transition into it). ``gamma ** steps_to_outcome * outcome`` is what the behaviour policy got from s,
+    a lower bound of the value that RFPG can use (``RFPG(outcome_bound=True)``). A segment cut by the time limit, or
+    one still running, has no outcome (-1).
+
     ``sample_targets()`` draws only transitions into a target state (w > 0): the rarest and the only source of
     positive value, which RFPG adds to every batch (``target_batch_size``). The buffer keeps their indices,
     found again only when a target transition is stored or overwritten.
@@ -73,6 +84,19 @@ class StateQuantityReplayBuffer(ReplayBuffer):
         # The parent's reward storage holds w: same array, no copy
         self.state_quantities = self.rewards
         self._target_indices: np.ndarray | None = None  # flat indices (pos * n_envs + env); None: to be found again
+        self.steps_to_outcome = np.full((self.buffer_size, self.n_envs), -1, dtype=np.int32)
+        self.outcomes = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
+        # The positions of each env's running segment, since its last special state
+        self._segments: list[deque[int]] = [deque(maxlen=self.buffer_size) for _ in range(self.n_envs)]
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # A buffer saved by sb3-rfpg 0.4 or older has no segment outcomes: none is known
+        if "steps_to_outcome" not in state:
+            shape = state["rewards"].shape
+            state["steps_to_outcome"] = np.full(shape, -1, dtype=np.int32)
+            state["outcomes"] = np.zeros(shape, dtype=np.float32)
+            state["_segments"] = [deque(maxlen=state["buffer_size"]) for _ in range(state["n_envs"])]
+        self.__dict__.update(state)
 
     def add(  # type: ignore[override]
         self,
@@ -86,7 +110,21 @@ class StateQuantityReplayBuffer(ReplayBuffer):
         state_quantities = read_state_quantities(infos)
         if (state_quantities > 0).any() or (self.state_quantities[self.pos] > 0).any():
             self._target_indices = None
+        pos = self.pos
+        self.steps_to_outcome[pos] = -1
+        self.outcomes[pos] = 0.0
         super().add(obs, next_obs, action, state_quantities, done, infos)
+        truncated = self.timeouts[pos] > 0 if self.handle_timeout_termination else np.zeros(self.n_envs, dtype=bool)
+        for env_idx, segment in enumerate(self._segments):
+            segment.append(pos)
+            if (done[env_idx] and not truncated[env_idx]) or state_quantities[env_idx] != 0:
+                # The segment ends in a special state: each of its transitions learns how far it was and what it was
+                positions = np.fromiter(segment, dtype=np.int64, count=len(segment))
+                self.steps_to_outcome[positions, env_idx] = np.arange(len(positions), 0, -1)
+                self.outcomes[positions, env_idx] = state_quantities[env_idx]
+                segment.clear()
+            elif done[env_idx]:
+                segment.clear()  # the time limit: the episode's outcome is unknown
 
     def target_indices(self) -> np.ndarray:
         """Flat indices ``pos * n_envs + env`` of the stored transitions into a target state (w > 0)."""
@@ -128,5 +166,7 @@ class StateQuantityReplayBuffer(ReplayBuffer):
             (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(-1, 1),
             # w is never normalised, unlike a reward
             self.state_quantities[batch_inds, env_indices].reshape(-1, 1),
+            self.steps_to_outcome[batch_inds, env_indices].reshape(-1, 1),
+            self.outcomes[batch_inds, env_indices].reshape(-1, 1),
         )
         return StateQuantitySamples(*tuple(map(self.to_torch, data)))

@@ -93,7 +93,8 @@ class RFPG(OffPolicyAlgorithm):
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
     :param gamma: the discount ("attenuation coefficient") of eq. 5
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
-        like ``(5, "step")`` or ``(2, "episode")``.
+        like ``(5, "step")`` or ``(2, "episode")``. The default 2 (one gradient step per two env steps) halves the time
+        per env step; docs/algorithm.md ("Version 0.5") has what it costs in env steps
     :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
         Set to ``-1`` means to do as many gradient steps as steps done in the environment during the rollout.
     :param exploration_rate: epsilon of the epsilon-greedy exploration (Algorithm 1, line 6): the probability of
@@ -126,6 +127,9 @@ class RFPG(OffPolicyAlgorithm):
     :param target_batch_size: number of transitions into a target state (w = +1), drawn from all that the buffer
         holds, added to each batch's special states: the value loss (eq. 6) and P's Ŵ then see the rarest states
         at every step, not only in the few batches that happen to hold one; 0 disables it
+    :param outcome_bound: raise each value target to at least what the stored episode got from the state,
+        gamma^k * w(s_k) where s_k is the special state that ended it (optimality tightening, He et al. 2017;
+        self-imitation, Oh et al. 2018): a target's value reaches every state of a stored path to it at once
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -163,7 +167,7 @@ class RFPG(OffPolicyAlgorithm):
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.95,
-        train_freq: int | tuple[int, str] = 1,
+        train_freq: int | tuple[int, str] = 2,
         gradient_steps: int = 1,
         exploration_rate: float | Schedule = 0.1,
         action_noise: ActionNoise | None = None,
@@ -177,6 +181,7 @@ class RFPG(OffPolicyAlgorithm):
         horizon: int = 5,
         target_batch_size: int = 16,
         random_action_repeat: int = 100,
+        outcome_bound: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -247,6 +252,7 @@ class RFPG(OffPolicyAlgorithm):
         self.horizon = horizon
         self.target_batch_size = target_batch_size
         self.random_action_repeat = random_action_repeat
+        self.outcome_bound = outcome_bound
         # The random action each env holds, and for how many more steps
         self._repeats_left = np.zeros(0, dtype=np.int64)
         self._repeated_action = np.zeros(0)
@@ -322,6 +328,13 @@ class RFPG(OffPolicyAlgorithm):
             # TD(0) on the sampled transition: a special next state contributes its own w
             next_values = self.value_net_target(replay_data.next_observations).min(dim=1, keepdim=True).values
             targets = th.where(self._special_mask(replay_data), replay_data.state_quantities, self.gamma * next_values)
+        if self.outcome_bound:
+            # What the stored segment got from s, gamma^k * w(s_k) at the special state s_k that ended it: the value of
+            # s is at least that (the behaviour policy reached s_k from s), which carries a target's value back along
+            # every stored path to it at once, not H steps per update
+            known = replay_data.steps_to_outcome > 0
+            achieved = th.pow(self.gamma, replay_data.steps_to_outcome.float()) * replay_data.outcomes
+            targets = th.where(known, th.maximum(targets, achieved), targets)
         # eq. 5: V(s) = gamma * V(next), bounded by the special states' values
         return targets.clamp(-1.0, 1.0)
 

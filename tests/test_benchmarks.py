@@ -218,7 +218,8 @@ def test_suite_smoke(tmp_path, capsys):
     # A task: a random lake, trained and evaluated on its own map
     assert f"| RFPG | {suite.SMOKE_LAKE} | 400 | 1 |" in summary
     assert "## Per seed" in summary and f"| RFPG | {suite.SMOKE_LAKE} | 0 |" in summary
-    for name in ("learning_curves.png", "value_map.png", "value_maps_per_seed.png", f"evaluations/rfpg_{LAKE}_seed0.csv"):
+    figures = ("learning_curves.png", "value_map.png", "value_maps_per_seed.png", "performance_profile.png")
+    for name in (*figures, f"evaluations/rfpg_{LAKE}_seed0.csv"):
         assert (tmp_path / name).stat().st_size > 0
     header = (tmp_path / "evaluations" / f"ddpg_{LAKE}_seed0.csv").read_text().splitlines()[0]
     assert header == "timesteps,success_rate,mean_return,std_return,mean_ep_length"
@@ -317,3 +318,15 @@ def test_probability_of_improvement():
     assert probability_of_improvement_with_ci(worse, better)[0] == 0.0
     point, low, high = probability_of_improvement_with_ci(better, better)
     assert point == 0.5 and low <= 0.5 <= high
+
+
+def test_performance_profiles():
+    from benchmarks.suite.statistics import performance_profiles_with_ci
+
+    # Runs (seeds) x tasks: the fraction of all six scores above each threshold
+    scores = {"a": np.array([[100.0, 90.0, 0.0], [98.0, 96.0, 50.0]]), "b": np.zeros((2, 3))}
+    taus = np.array([0.0, 49.0, 95.0, 100.0])
+    profiles, cis = performance_profiles_with_ci(scores, taus)
+    np.testing.assert_allclose(profiles["a"], [5 / 6, 5 / 6, 3 / 6, 0.0])
+    np.testing.assert_allclose(profiles["b"], 0.0)
+    assert cis["a"].shape == (2, 4) and np.all(cis["a"][0] <= profiles["a"]) and np.all(profiles["a"] <= cis["a"][1])

@@ -5,6 +5,7 @@ import pytest
 from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.save_util import load_from_pkl, save_to_pkl
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import sb3_rfpg
@@ -204,3 +205,53 @@ def test_sample_targets_follows_overwrites():
     steps = samples.observations.numpy()[:, 0]
     expected = {step for step in range(100) if w_of(np.array(step), np.array(0)) == 1}
     assert set(steps.astype(int)) == expected
+
+
+def add_steps(buffer: StateQuantityReplayBuffer, steps: list[tuple[int, bool, bool]]) -> None:
+    """Add one transition per (w, done, truncated) to a one-env buffer; the observation is the step's index."""
+    for step, (w, done, truncated) in enumerate(steps):
+        obs = np.array([[step, 0.0]], dtype=np.float32)
+        infos = [{"state_quantity": w, "TimeLimit.truncated": truncated}]
+        buffer.add(obs, obs + ONE_STEP, np.zeros((1, 2)), np.zeros(1), np.array([done]), infos)
+
+
+def test_segment_outcomes():
+    buffer = make_buffer()
+    # A path into a target (3 steps), one into a failure (2 steps), one cut by the time limit (2 steps), a target
+    # that does not end the episode (2 steps), then a running segment (1 step)
+    w_done_truncated = [(0, False, False), (0, False, False), (1, True, False)]
+    w_done_truncated += [(0, False, False), (-1, True, False)]
+    w_done_truncated += [(0, False, False), (0, True, True)]
+    w_done_truncated += [(0, False, False), (1, False, False)]
+    w_done_truncated += [(0, False, False)]
+    add_steps(buffer, w_done_truncated)
+    samples = buffer._get_samples(np.arange(len(w_done_truncated)))
+    np.testing.assert_array_equal(samples.steps_to_outcome.numpy()[:, 0], [3, 2, 1, 2, 1, -1, -1, 2, 1, -1])
+    np.testing.assert_array_equal(samples.outcomes.numpy()[:, 0], [1, 1, 1, -1, -1, 0, 0, 1, 1, 0])
+
+
+def test_segment_outcomes_follow_overwrites():
+    # A buffer of 100: the segment of 120 steps into a target overwrites its own beginning, and a later one of 10 steps
+    # overwrites the first 10 positions again
+    buffer = make_buffer()
+    add_steps(buffer, [(0, False, False)] * 119 + [(1, True, False)])
+    steps = buffer._get_samples(np.arange(100)).steps_to_outcome.numpy()[:, 0]
+    # Position p holds step 100 + p for p < 20 (steps_to_outcome 20 - p), step p otherwise (120 - p)
+    np.testing.assert_array_equal(steps, np.where(np.arange(100) < 20, 20 - np.arange(100), 120 - np.arange(100)))
+    add_steps(buffer, [(0, False, False)] * 10)
+    steps = buffer._get_samples(np.arange(100)).steps_to_outcome.numpy()[:, 0]
+    assert np.all(steps[20:30] == -1) and np.all(steps[:20] == 20 - np.arange(20))
+
+
+def test_buffer_of_an_older_version_loads(tmp_path):
+    # A buffer pickled by sb3-rfpg 0.4 has no segment outcomes: it loads with none known, and keeps recording
+    buffer = make_buffer()
+    fill(buffer, 10)
+    for name in ("steps_to_outcome", "outcomes", "_segments"):
+        delattr(buffer, name)
+    path = tmp_path / "buffer.pkl"
+    save_to_pkl(path, buffer)
+    loaded = load_from_pkl(path)
+    assert np.all(loaded._get_samples(np.arange(10)).steps_to_outcome.numpy() == -1)
+    add_steps(loaded, [(0, False, False), (1, True, False)])
+    np.testing.assert_array_equal(loaded._get_samples(np.array([10, 11])).steps_to_outcome.numpy()[:, 0], [2, 1])

@@ -35,7 +35,7 @@ from torch import nn
 from torch.nn.utils import parameters_to_vector
 
 import sb3_rfpg_envs  # noqa: F401
-from sb3_rfpg import RFPG, RFPGPolicy, StateQuantityReplayBuffer
+from sb3_rfpg import RFPG, RFPGPolicy, StateQuantityReplayBuffer, StateQuantitySamples
 from sb3_rfpg.policies import EnsembleLinear
 from sb3_rfpg.rfpg import VALUE_TARGETS
 from sb3_rfpg_envs import ContinuousFrozenLakeEnv
@@ -135,7 +135,8 @@ def test_run(value_target, n_action_samples):
     model = make_model(value_target=value_target, n_action_samples=n_action_samples, target_policy_noise=0.1, seed=0)
     model.learn(250)
     assert model.num_timesteps == 250
-    assert model._n_updates == 150
+    # One gradient step per train_freq (2 by default) env steps after the 100 of learning_starts
+    assert model._n_updates == 75
     for name in NETWORKS:
         assert all(th.isfinite(param).all() for param in getattr(model, name).parameters()), name
 
@@ -323,7 +324,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     batch_size=16,
     tau=0.01,
     gamma=0.9,
-    train_freq=(2, "step"),
+    train_freq=(3, "step"),
     gradient_steps=2,
     exploration_rate=0.3,
     action_noise=NormalActionNoise(np.zeros(2), 0.1 * np.ones(2)),
@@ -338,6 +339,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     horizon=1,
     target_batch_size=4,
     random_action_repeat=10,
+    outcome_bound=False,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -426,7 +428,7 @@ def test_resume_learning_continues_num_timesteps():
     n_updates = model._n_updates
     model.learn(100, reset_num_timesteps=False)
     assert model.num_timesteps == 300
-    assert model._n_updates == n_updates + 100
+    assert model._n_updates == n_updates + 50  # one per train_freq = 2 env steps
     model.learn(100)
     assert model.num_timesteps == 100
 
@@ -765,8 +767,8 @@ NOT_FORWARDED = {
     "n_steps",
     "monitor_wrapper",
 }
-# Defaults RFPG changes on purpose (train_freq=1 means the parent's (1, "step"))
-DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "gamma": 0.95, "train_freq": 1}
+# Defaults RFPG changes on purpose (train_freq=2 means (2, "step"))
+DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "gamma": 0.95, "train_freq": 2}
 
 
 def test_signature_forwards_parent_arguments():
@@ -937,6 +939,36 @@ def test_imagined_target_stops_at_special_states(horizon, special_probs, expecte
         target = model._imagined_targets(observations)
     assert target.shape == (1, 1)
     assert target.item() == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    "outcome_bound, steps_to_outcome, outcome, expected",
+    [
+        # The stored path reached a target 2 steps on: gamma^2 * 1 beats the imagined gamma * G'(s_1)
+        (True, 2, 1.0, 0.25),
+        # It reached a target 8 steps on: 0.5^8 is below the imagined target, which stays
+        (True, 8, 1.0, 0.5 * 0.1),
+        # A failure, or no known outcome: the imagined target stays
+        (True, 1, -1.0, 0.5 * 0.1),
+        (True, -1, 0.0, 0.5 * 0.1),
+        # Switched off, the stored outcome is not read
+        (False, 2, 1.0, 0.5 * 0.1),
+    ],
+)
+def test_outcome_bound(outcome_bound, steps_to_outcome, outcome, expected):
+    model, observations = hand_set_model(1, (0.0,))
+    model.outcome_bound = outcome_bound
+    replay_data = StateQuantitySamples(
+        observations,
+        th.zeros((1, 2)),
+        observations,
+        th.zeros((1, 1)),
+        th.zeros((1, 1)),
+        th.tensor([[steps_to_outcome]], dtype=th.int32),
+        th.tensor([[outcome]]),
+    )
+    with th.no_grad():
+        assert model._value_targets(replay_data).item() == pytest.approx(expected)
 
 
 def test_improvement_batch_size():

@@ -217,3 +217,30 @@ def plot_reward_designs(designs: dict[str, list[float]], rfpg: list[float] | Non
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
+
+
+def plot_performance_profiles(
+    profiles: dict[str, np.ndarray], cis: dict[str, np.ndarray], taus: np.ndarray, path: Path
+) -> None:
+    """rliable's performance profiles: the fraction of runs above each final success, per algorithm, with CIs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rliable import plot_utils
+
+    figure, axis = plt.subplots(figsize=(10, 4))
+    plot_utils.plot_performance_profiles(
+        profiles,
+        taus,
+        performance_profile_cis=cis,
+        ax=axis,
+        xticks=[0, 25, 50, 75, 100],
+        xlabel=r"final success from the fixed start ($\tau$, %)",
+        ylabel=r"fraction of runs with success $> \tau$",
+    )
+    axis.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8)
+    axis.set_title("Performance profiles over every env and seed (95 % CIs)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)

@@ -6,11 +6,17 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.suite.plots import plot_learning_curves, plot_reward_designs, plot_value_maps, plot_value_maps_per_seed
+from benchmarks.suite.plots import (
+    plot_learning_curves,
+    plot_performance_profiles,
+    plot_reward_designs,
+    plot_value_maps,
+    plot_value_maps_per_seed,
+)
 from benchmarks.suite.registry import ALGORITHMS, BOOTSTRAP_REPS, LAKES, SUCCESS_THRESHOLD, Suite
 from benchmarks.suite.results import evaluation_curves, load_evaluations, steps_to_success, training_success, write_csv
 from benchmarks.suite.runner import Run, is_done, training_seconds_per_1000, zoo_folder
-from benchmarks.suite.statistics import iqm_with_ci, probability_of_improvement_with_ci
+from benchmarks.suite.statistics import iqm_with_ci, performance_profiles_with_ci, probability_of_improvement_with_ci
 
 
 def summary_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path) -> list[str]:
@@ -59,16 +65,25 @@ def diagnosis_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.n
     return rows
 
 
-def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]) -> list[str]:
-    """IQM of the final success over every env and seed, per algorithm (envs with the same seeds only)."""
-    rows = []
+def final_scores(
+    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]
+) -> dict[str, np.ndarray]:
+    """The final success (%) per algorithm that finished every env with the same seeds, (n_seeds, n_envs)."""
+    scores = {}
     for key in dict.fromkeys(key for key, _ in results):
         per_env = [results.get((key, env_id)) for env_id in env_ids]
         if any(runs is None for runs in per_env) or len({len(runs) for runs in per_env if runs}) != 1:
             continue
-        scores = np.array(
+        scores[key] = np.array(
             [[100 * evaluation["success_rate"][-1] for _, evaluation in runs] for runs in per_env if runs]
-        ).T  # (n_seeds, n_envs)
+        ).T
+    return scores
+
+
+def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]) -> list[str]:
+    """IQM of the final success over every env and seed, per algorithm (envs with the same seeds only)."""
+    rows = []
+    for key, scores in final_scores(results, env_ids).items():
         iqm, low, high = iqm_with_ci(scores)
         rows.append(f"| {ALGORITHMS[key].label} | {scores.shape[1]} | {scores.shape[0]} | {iqm:.0f} [{low:.0f}, {high:.0f}] |")
     return rows
@@ -241,6 +256,12 @@ def report(
             figures.append("![RFPG value per seed](value_maps_per_seed.png)")
         if (output / "reward_designs.png").is_file() and suite.reward_designs:
             figures.append("![success per reward design](reward_designs.png)")
+        scores = final_scores(results, env_ids)
+        if len(scores) > 1:
+            taus = np.linspace(0, 100, 101)
+            profiles, cis = performance_profiles_with_ci({ALGORITHMS[key].label: s for key, s in scores.items()}, taus)
+            plot_performance_profiles(profiles, cis, taus, output / "performance_profile.png")
+            figures.append("![performance profiles](performance_profile.png)")
         lines += ["", *figures]
     lines += ["", "Raw evaluations per run: `evaluations/<algo>_<env_id>_seed<seed>.csv`; the zoo's logs: `runs/`."]
     summary = "\n".join(lines) + "\n"

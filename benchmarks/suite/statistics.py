@@ -42,3 +42,25 @@ def probability_of_improvement_with_ci(scores_x: np.ndarray, scores_y: np.ndarra
             random_state=np.random.RandomState(0),
         )
     return float(point["pair"][0]), float(interval["pair"][0, 0]), float(interval["pair"][1, 0])
+
+
+def performance_profiles_with_ci(
+    scores: dict[str, np.ndarray], taus: np.ndarray
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """
+    Performance profiles: the fraction of runs whose score is above each threshold of ``taus``, over every task and
+    seed, per algorithm, with 95 % stratified bootstrap CIs (rliable's score distributions, Agarwal et al., 2021).
+
+    :param scores: algorithm -> scores (n_runs, n_tasks)
+    :return: algorithm -> profile (len(taus),), and algorithm -> CI (2, len(taus))
+    """
+    from rliable import library
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        return library.get_interval_estimates(
+            scores,
+            lambda x: library.score_distributions(x, taus),
+            reps=BOOTSTRAP_REPS,
+            random_state=np.random.RandomState(0),
+        )
