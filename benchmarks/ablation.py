@@ -18,11 +18,15 @@ import numpy as np
 
 RESULTS = Path(__file__).parent / "results" / "ablation"
 
-# The defaults of version 0.2 (one-step value targets, no target replay, plain epsilon-greedy, no improvement term):
-# the rows of results/ablation/ and results/ablation_8x8/ that predate 0.3 were measured with them, and pin them
-V02 = {"horizon": 1, "target_batch_size": 0, "random_action_repeat": 1, "n_action_samples": 0}
-# The defaults of version 0.3 (no policy-improvement term): the rows of results/ablation_long_horizon/ that predate 0.4
-V03 = {"n_action_samples": 0}
+# The defaults of version 0.4 (a gradient step at every env step, no outcome bound): every row measured before 0.5
+# pins them
+V04 = {"train_freq": 1, "outcome_bound": False}
+# The defaults of version 0.3 (and no policy-improvement term): the rows of results/ablation_long_horizon/ that predate
+# 0.4
+V03 = {**V04, "n_action_samples": 0}
+# The defaults of version 0.2 (and one-step value targets, no target replay, plain epsilon-greedy): the rows of
+# results/ablation/ and results/ablation_8x8/ that predate 0.3 were measured with them, and pin them
+V02 = {**V03, "horizon": 1, "target_batch_size": 0, "random_action_repeat": 1}
 # The defaults before version 0.2 (policy_delay=1, for-loop Adam), with which the rows that pin them were measured
 ALGORITHM_1 = {**V02, "policy_delay": 1, "policy_kwargs": {"optimizer_kwargs": {}}}
 # Each variant: RFPG keyword arguments on top of the defaults
@@ -30,6 +34,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
     "v0.2": V02,
     "v0.3": V03,
+    "v0.4": V04,
     # Every network updated at every gradient step, as Algorithm 1 does
     "algorithm_1": ALGORITHM_1,
     "separate_special_loss": ALGORITHM_1,
@@ -60,11 +65,11 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "no_repeat_eps_0.3": {**V03, "random_action_repeat": 1, "exploration_rate": 0.3},
     "v0.2_repeat": {**V02, "random_action_repeat": 100},
     # Version 0.4's plateau remedy, the policy-improvement term: over the whole batch instead of 64 states
-    "improvement_whole_batch": {"improvement_batch_size": None},
-    # Half the gradient steps: one every second env step (a replay ratio of 0.5)
-    "train_freq_2": {"train_freq": 2},
-    # Value targets raised to what the stored episode got from the state, with both replay ratios
-    "outcome_bound": {"outcome_bound": True},
+    "improvement_whole_batch": {**V04, "improvement_batch_size": None},
+    # Version 0.5's changes, one at a time and together (0.5's defaults): half the gradient steps (one every second
+    # env step), and value targets raised to what the stored segment got from the state
+    "train_freq_2": {**V04, "train_freq": 2},
+    "outcome_bound": {**V04, "outcome_bound": True},
     "outcome_bound_train_freq_2": {"outcome_bound": True, "train_freq": 2},
 }
 
