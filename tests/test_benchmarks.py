@@ -330,3 +330,19 @@ def test_performance_profiles():
     np.testing.assert_allclose(profiles["a"], [5 / 6, 5 / 6, 3 / 6, 0.0])
     np.testing.assert_allclose(profiles["b"], 0.0)
     assert cis["a"].shape == (2, 4) and np.all(cis["a"][0] <= profiles["a"]) and np.all(profiles["a"] <= cis["a"][1])
+
+
+def test_suites_share_identical_runs(tmp_path):
+    from benchmarks.suite.runner import copy_finished, is_done
+
+    run, other_run = suite.plan(suite.SUITES["smoke"])[:2]
+    mine, theirs = tmp_path / "mine", tmp_path / "theirs"
+    folder = run.folder(theirs)
+    folder.mkdir(parents=True)
+    (folder / "result.json").write_text(json.dumps({"run": asdict(run)}))
+    (folder / "log.txt").write_text("the zoo's log")
+    # A run of other settings is not copied; the same run is, with everything in its folder
+    assert not copy_finished(other_run, mine, [theirs])
+    assert not copy_finished(replace(run, n_timesteps=run.n_timesteps + 1), mine, [theirs])
+    assert copy_finished(run, mine, [mine, theirs])
+    assert is_done(run, mine) and (run.folder(mine) / "log.txt").read_text() == "the zoo's log"

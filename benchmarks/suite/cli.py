@@ -56,7 +56,9 @@ def main(argv: list[str] | None = None) -> None:
     output.mkdir(parents=True, exist_ok=True)
     runs = plan(suite, args.n_timesteps, tuple(args.seeds) if args.seeds else None)
     jobs = max(args.jobs or 1, 1)
-    failed = [] if args.report_only else execute(runs, output, jobs, args.progress_interval, args.address)
+    # The committed suites (the default output folders) share their identical runs
+    others = [RESULTS / name for name in SUITES] if args.output is None else []
+    failed = [] if args.report_only else execute(runs, output, jobs, args.progress_interval, args.address, others)
     command = " ".join(["python -m benchmarks.suite", *(sys.argv[1:] if argv is None else argv)])
     print(report(args.suite, suite, runs, output, jobs, command, args.address))
     print(f"Written to {output}")

@@ -295,8 +295,26 @@ def _outcome(ref: Any) -> dict[str, Any]:
         return {"returncode": type(error).__name__, "log_tail": str(error).splitlines()[-LOG_TAIL:]}
 
 
+def copy_finished(run: Run, output: Path, others: list[Path]) -> bool:
+    """
+    Copy into ``output`` the run of the same settings (``Run``, the config's hash included) that one of the ``others``
+    output folders has finished: the suites share identical runs. Returns whether one was copied.
+    """
+    for other in others:
+        if other.resolve() != output.resolve() and is_done(run, other):
+            shutil.rmtree(run.folder(output), ignore_errors=True)
+            shutil.copytree(run.folder(other), run.folder(output))
+            return True
+    return False
+
+
 def execute(
-    runs: list[Run], output: Path, jobs: int, progress_interval: float = 15.0, address: str | None = None
+    runs: list[Run],
+    output: Path,
+    jobs: int,
+    progress_interval: float = 15.0,
+    address: str | None = None,
+    others: list[Path] | None = None,
 ) -> list[Run]:
     """
     Run the unfinished runs as Ray tasks, one CPU each, with a progress bar over the finished ones and a line for
@@ -307,9 +325,14 @@ def execute(
     :param jobs: runs at a time on the local Ray; a cluster runs as many as it has CPUs
     :param progress_interval: seconds between updates of the training steps that the bar shows
     :param address: ``auto`` or ``HOST:PORT`` of a Ray cluster; None starts a local Ray with ``jobs`` CPUs
+    :param others: other suites' output folders, whose finished runs of the same settings are copied, not run again
     """
     todo = [run for run in runs if not is_done(run, output)]
+    copied = [run for run in todo if copy_finished(run, output, others or [])]
+    todo = [run for run in todo if run not in copied]
     print(f"{len(runs) - len(todo)}/{len(runs)} runs already done, {len(todo)} to run", flush=True)
+    if copied:
+        print(f"({len(copied)} of the done ones copied from other suites' identical runs)", flush=True)
     if not todo:
         return []
     for run in todo:
