@@ -57,6 +57,34 @@ class BoxNormalizeExtractor(BaseFeaturesExtractor):
         return (th.flatten(observations, start_dim=1) - self.centre) / self.half_width
 
 
+class FourierFeaturesExtractor(BaseFeaturesExtractor):
+    """
+    The observation mapped to [-1, 1] as ``BoxNormalizeExtractor`` does, followed by its sines and cosines at
+    octave frequencies: [x, sin(2^k pi x), cos(2^k pi x)] for k < ``n_frequencies`` (the positional encoding of NeRF,
+    Mildenhall et al., 2020; Fourier features, Tancik et al., 2020). Small MLPs of such features can draw sharper edges
+    than MLPs of x alone, such as a hole's rim beside a one-cell gap. Meant for bounded observations: an unbounded
+    coordinate passes through ``BoxNormalizeExtractor`` unchanged, and its sines are then noise.
+
+    :param observation_space: a Box observation space
+    :param n_frequencies: number of octaves k; the features are (1 + 2 * n_frequencies) times the observation's size
+    """
+
+    frequencies: th.Tensor
+
+    def __init__(self, observation_space: spaces.Box, n_frequencies: int = 4) -> None:
+        if n_frequencies < 1:
+            raise ValueError(f"n_frequencies must be a number of octaves >= 1, got {n_frequencies}")
+        obs_dim = int(np.prod(observation_space.shape))
+        super().__init__(observation_space, obs_dim * (1 + 2 * n_frequencies))
+        self.normalize = BoxNormalizeExtractor(observation_space)
+        self.register_buffer("frequencies", np.pi * 2.0 ** th.arange(n_frequencies, dtype=th.float32))
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        x = self.normalize(observations)
+        angles = (x.unsqueeze(-1) * self.frequencies).flatten(start_dim=1)
+        return th.cat([x, th.sin(angles), th.cos(angles)], dim=1)
+
+
 class EnsembleLinear(nn.Module):
     """
     ``n_members`` independent linear layers applied in one batched matrix product, initialised as ``nn.Linear``.

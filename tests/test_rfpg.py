@@ -1014,3 +1014,29 @@ def test_horizon_runs_and_is_deterministic(value_target):
     model = train(0)
     assert nested_equal(train(0).get_parameters(), model.get_parameters())
     assert all(th.isfinite(param).all() for param in model.predictor.special_net.parameters())
+
+
+def test_fourier_features_extractor(tmp_path):
+    from sb3_rfpg.policies import FourierFeaturesExtractor
+
+    space = spaces.Box(0.0, 4.0, shape=(2,), dtype=np.float32)
+    extractor = FourierFeaturesExtractor(space, n_frequencies=2)
+    assert extractor.features_dim == 2 * (1 + 2 * 2)
+    # (1, 3) in the lake's units is x = (-0.5, 0.5): then sin(pi x), sin(2 pi x) per coordinate, and the cosines
+    features = extractor(th.tensor([[1.0, 3.0]]))[0].numpy()
+    x = np.array([-0.5, 0.5])
+    angles = np.pi * np.stack([x, 2 * x], axis=1).ravel()
+    np.testing.assert_allclose(features, np.concatenate([x, np.sin(angles), np.cos(angles)]), atol=1e-6)
+    with pytest.raises(ValueError, match="n_frequencies"):
+        FourierFeaturesExtractor(space, n_frequencies=0)
+    # Every network of RFPG takes it, and the model learns, saves and loads with it
+    kwargs = dict(features_extractor_class=FourierFeaturesExtractor, features_extractor_kwargs=dict(n_frequencies=3))
+    model = make_model(policy_kwargs=dict(net_arch=[16, 16], **kwargs), seed=0)
+    model.learn(150)
+    assert model.value_net.features_extractor.features_dim == 14
+    model.save(tmp_path / "fourier")
+    loaded = RFPG.load(tmp_path / "fourier")
+    observations = np.random.default_rng(0).uniform(0, 4, size=(8, 2)).astype(np.float32)
+    np.testing.assert_array_equal(
+        loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
+    )
