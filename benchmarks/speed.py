@@ -1,9 +1,9 @@
 """Time per env step and per gradient step of RFPG against stock DDPG, TD3 and SAC, all in one process.
 
 Every algorithm gets the same networks (``net_arch=[64, 64]``) and batch size (256), and its own defaults otherwise
-(``train_freq=1`` and ``gradient_steps=1`` for DDPG, TD3 and SAC; one gradient step per ``train_freq=2`` env steps for
-RFPG), on the 4x4 lake from random starts, with one torch thread. After a warm-up of random steps that
-fills the replay buffer (``learning_starts``), each round times, for every algorithm in turn:
+(``train_freq=1`` and ``gradient_steps=1``: one gradient step per env step, unless a row says otherwise), on the 4x4
+lake from random starts, with one torch thread. After a warm-up of random steps that fills the replay buffer
+(``learning_starts``), each round times, for every algorithm in turn:
 
 - an env step: ``learn()`` over ``--env-steps`` steps, each an action, an env step and its share of the gradient steps;
 - a gradient step: ``train()`` alone over ``--gradient-steps`` steps (TD3 updates its actor every second one).
@@ -34,9 +34,9 @@ NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
-    # A gradient step at every env step, as DDPG takes; and version 0.4's defaults (that, and no outcome bound)
-    "RFPG (train_freq=1)": (RFPG, {"train_freq": 1}),
-    "RFPG 0.4": (RFPG, {"train_freq": 1, "outcome_bound": False}),
+    # One gradient step per two env steps; and version 0.4's defaults (no outcome bound)
+    "RFPG (train_freq=2)": (RFPG, {"train_freq": 2}),
+    "RFPG 0.4": (RFPG, {"outcome_bound": False}),
     # RFPG's defaults, one by one: the imagined horizon, the target replay, the actor and the targets updated at every
     # step, and the for-loop Adam
     **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
@@ -54,7 +54,6 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
             "target_batch_size": 0,
             "random_action_repeat": 1,
             "n_action_samples": 0,
-            "train_freq": 1,
             "outcome_bound": False,
         },
     ),
@@ -153,13 +152,13 @@ def main(argv: list[str] | None = None) -> None:
         "",
         f"Written by `python -m benchmarks.speed --rounds {args.rounds} --env-steps {args.env_steps} "
         f"--gradient-steps {args.gradient_steps}`, all in one process, one torch thread, {args.env} from random starts, "
-        f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, each algorithm's own `train_freq` and `gradient_steps` (RFPG: "
-        f"one gradient step per 2 env steps; the others: one per env step), after {args.warmup} random warm-up steps. "
+        f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, `train_freq=1` and `gradient_steps=1` (each algorithm's "
+        f"default) unless a row says otherwise, after {args.warmup} random warm-up steps. "
         f"Median over {args.rounds} interleaved rounds; {os.cpu_count()} CPU cores "
         f"({platform.machine()}), load average {load_before:.1f} before and {load_after:.1f} after; torch {th.__version__}.",
         "",
-        "An env step is one step of `learn()`: an action, the env step and its share of the gradient steps (one for "
-        "DDPG, TD3 and SAC, a half for RFPG's defaults, one for `train_freq=1`). A gradient step is one "
+        "An env step is one step of `learn()`: an action, the env step and its share of the gradient steps (one, a "
+        "half with `train_freq=2`). A gradient step is one "
         "step of `train()` alone (TD3 and RFPG update their actor every second one, as their `policy_delay=2` says). "
         "The ratios are RFPG's time over the other algorithm's: 2.0 means RFPG takes twice as long.",
         "",

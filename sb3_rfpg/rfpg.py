@@ -93,8 +93,8 @@ class RFPG(OffPolicyAlgorithm):
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
     :param gamma: the discount ("attenuation coefficient") of eq. 5
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
-        like ``(5, "step")`` or ``(2, "episode")``. The default 2 (one gradient step per two env steps) halves the time
-        per env step; docs/algorithm.md ("Version 0.5") has what it costs in env steps
+        like ``(5, "step")`` or ``(2, "episode")``. 2 halves the time per env step, at a cost in learning on the
+        longest lakes (docs/algorithm.md, "Version 0.5")
     :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
         Set to ``-1`` means to do as many gradient steps as steps done in the environment during the rollout.
     :param exploration_rate: epsilon of the epsilon-greedy exploration (Algorithm 1, line 6): the probability of
@@ -167,7 +167,7 @@ class RFPG(OffPolicyAlgorithm):
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.95,
-        train_freq: int | tuple[int, str] = 2,
+        train_freq: int | tuple[int, str] = 1,
         gradient_steps: int = 1,
         exploration_rate: float | Schedule = 0.1,
         action_noise: ActionNoise | None = None,

@@ -135,8 +135,7 @@ def test_run(value_target, n_action_samples):
     model = make_model(value_target=value_target, n_action_samples=n_action_samples, target_policy_noise=0.1, seed=0)
     model.learn(250)
     assert model.num_timesteps == 250
-    # One gradient step per train_freq (2 by default) env steps after the 100 of learning_starts
-    assert model._n_updates == 75
+    assert model._n_updates == 150
     for name in NETWORKS:
         assert all(th.isfinite(param).all() for param in getattr(model, name).parameters()), name
 
@@ -428,7 +427,7 @@ def test_resume_learning_continues_num_timesteps():
     n_updates = model._n_updates
     model.learn(100, reset_num_timesteps=False)
     assert model.num_timesteps == 300
-    assert model._n_updates == n_updates + 50  # one per train_freq = 2 env steps
+    assert model._n_updates == n_updates + 100
     model.learn(100)
     assert model.num_timesteps == 100
 
@@ -767,8 +766,8 @@ NOT_FORWARDED = {
     "n_steps",
     "monitor_wrapper",
 }
-# Defaults RFPG changes on purpose (train_freq=2 means (2, "step"))
-DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "gamma": 0.95, "train_freq": 2}
+# Defaults RFPG changes on purpose (train_freq=1 means the parent's (1, "step"))
+DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "gamma": 0.95, "train_freq": 1}
 
 
 def test_signature_forwards_parent_arguments():
