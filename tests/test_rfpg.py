@@ -36,7 +36,7 @@ from torch.nn.utils import parameters_to_vector
 
 import sb3_rfpg_envs  # noqa: F401
 from sb3_rfpg import RFPG, RFPGPolicy, StateQuantityReplayBuffer, StateQuantitySamples
-from sb3_rfpg.policies import EnsembleLinear
+from sb3_rfpg.policies import BoxNormalizeExtractor, EnsembleLinear, FourierFeaturesExtractor
 from sb3_rfpg.rfpg import VALUE_TARGETS
 from sb3_rfpg_envs import ContinuousFrozenLakeEnv
 
@@ -360,6 +360,9 @@ def assert_has_arguments(model: RFPG, arguments: dict) -> None:
             assert model.device == th.device(value)
         elif name == "stats_window_size":
             assert model._stats_window_size == value
+        elif name == "policy_kwargs":
+            # RFPG's default features extractor joins the given ones
+            assert model.policy_kwargs == {"features_extractor_class": FourierFeaturesExtractor, **value}
         elif name == "action_noise":
             assert isinstance(model.action_noise, NormalActionNoise)
             np.testing.assert_array_equal(model.action_noise._mu, value._mu)
@@ -611,8 +614,9 @@ def test_unbounded_observation_space_builds_without_warnings():
         warnings.simplefilter("error")
         model = make_model(Unbounded(gym.make(ENV_ID)), seed=0)
     extractor = model.actor.features_extractor
-    th.testing.assert_close(extractor.centre, th.tensor([0.0, 2.0]))
-    th.testing.assert_close(extractor.half_width, th.tensor([1.0, 2.0]))
+    th.testing.assert_close(extractor.normalize.centre, th.tensor([0.0, 2.0]))
+    th.testing.assert_close(extractor.normalize.half_width, th.tensor([1.0, 2.0]))
+    assert th.all(extractor.frequencies[0] == 0) and th.all(extractor.frequencies[1] > 0)  # no sines where unbounded
 
 
 @pytest.mark.parametrize("algorithm", [DDPG, TD3, SAC])
@@ -985,7 +989,8 @@ def test_improvement_batch_size():
 
 def test_special_state_model_learns_the_lake():
     # P's Ŵ(s, a) learns from the buffer which steps end the episode, with the benchmark's networks: on held-out
-    # transitions it finds 81 % of the steps into a hole and all the steps into the goal, and keeps 97 % of the others
+    # transitions it finds 68 % of the steps into a hole and all the steps into the goal, and keeps 98 % of the others
+    # (with the Fourier features of 0.5; without them, 81 %, 100 % and 97 %: fewer false ends, more missed holes)
     env = gym.make(ENV_ID, start="random")
     kwargs = dict(policy_kwargs=dict(net_arch=[64, 64]), batch_size=256, horizon=3)
     model = make_model(env, seed=0, learning_starts=4000, buffer_size=4000, **kwargs)
@@ -998,9 +1003,9 @@ def test_special_state_model_learns_the_lake():
         predicted = (model.predictor.predict_special_logit(data.observations, data.actions) > 0).squeeze(1)
     w, done = data.state_quantities.squeeze(1), data.dones.squeeze(1) > 0
     assert (w < 0).sum() >= 20 and (w > 0).sum() >= 5  # holes and the goal are in the held-out data
-    assert predicted[w < 0].float().mean() >= 0.75
+    assert predicted[w < 0].float().mean() >= 0.6
     assert predicted[w > 0].float().mean() >= 0.9
-    assert (~predicted[(w == 0) & ~done]).float().mean() >= 0.9
+    assert (~predicted[(w == 0) & ~done]).float().mean() >= 0.95
 
 
 @pytest.mark.parametrize("value_target", ["predicted", "best"])
@@ -1016,8 +1021,6 @@ def test_horizon_runs_and_is_deterministic(value_target):
 
 
 def test_fourier_features_extractor(tmp_path):
-    from sb3_rfpg.policies import FourierFeaturesExtractor
-
     space = spaces.Box(0.0, 4.0, shape=(2,), dtype=np.float32)
     extractor = FourierFeaturesExtractor(space, n_frequencies=2)
     assert extractor.features_dim == 2 * (1 + 2 * 2)
@@ -1028,6 +1031,10 @@ def test_fourier_features_extractor(tmp_path):
     np.testing.assert_allclose(features, np.concatenate([x, np.sin(angles), np.cos(angles)]), atol=1e-6)
     with pytest.raises(ValueError, match="n_frequencies"):
         FourierFeaturesExtractor(space, n_frequencies=0)
+    # An unbounded coordinate gets no sines (sin 0, cos 0), a bounded one does
+    half_bounded = spaces.Box(np.array([0.0, -np.inf]), np.array([4.0, np.inf]), dtype=np.float32)
+    features = FourierFeaturesExtractor(half_bounded, n_frequencies=1)(th.tensor([[1.0, 5.0]]))[0].numpy()
+    np.testing.assert_allclose(features, [-0.5, 5.0, np.sin(-np.pi / 2), 0.0, np.cos(-np.pi / 2), 1.0], atol=1e-6)
     # Every network of RFPG takes it, and the model learns, saves and loads with it
     kwargs = dict(features_extractor_class=FourierFeaturesExtractor, features_extractor_kwargs=dict(n_frequencies=3))
     model = make_model(policy_kwargs=dict(net_arch=[16, 16], **kwargs), seed=0)
@@ -1035,6 +1042,20 @@ def test_fourier_features_extractor(tmp_path):
     assert model.value_net.features_extractor.features_dim == 14
     model.save(tmp_path / "fourier")
     loaded = RFPG.load(tmp_path / "fourier")
+    observations = np.random.default_rng(0).uniform(0, 4, size=(8, 2)).astype(np.float32)
+    np.testing.assert_array_equal(
+        loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
+    )
+
+
+def test_model_of_version_0_4_loads_with_its_own_extractor(tmp_path):
+    # 0.4 saved policy_kwargs without a features extractor, and its networks normalised the observation only
+    model = make_model(policy_kwargs=dict(net_arch=[8], features_extractor_class=BoxNormalizeExtractor), seed=0)
+    model.learn(150)
+    del model.policy_kwargs["features_extractor_class"]
+    model.save(tmp_path / "v0.4")
+    loaded = RFPG.load(tmp_path / "v0.4")
+    assert isinstance(loaded.actor.features_extractor, BoxNormalizeExtractor)
     observations = np.random.default_rng(0).uniform(0, 4, size=(8, 2)).astype(np.float32)
     np.testing.assert_array_equal(
         loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
