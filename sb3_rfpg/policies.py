@@ -62,8 +62,8 @@ class FourierFeaturesExtractor(BaseFeaturesExtractor):
     The observation mapped to [-1, 1] as ``BoxNormalizeExtractor`` does, followed by its sines and cosines at
     octave frequencies: [x, sin(2^k pi x), cos(2^k pi x)] for k < ``n_frequencies`` (the positional encoding of NeRF,
     Mildenhall et al., 2020; Fourier features, Tancik et al., 2020). Small MLPs of such features can draw sharper edges
-    than MLPs of x alone, such as a hole's rim beside a one-cell gap. Meant for bounded observations: an unbounded
-    coordinate passes through ``BoxNormalizeExtractor`` unchanged, and its sines are then noise.
+    than MLPs of x alone, such as a hole's rim beside a one-cell gap. A coordinate with an infinite bound is not in
+    [-1, 1], so it gets no sines: its frequencies are 0 (constant features).
 
     :param observation_space: a Box observation space
     :param n_frequencies: number of octaves k; the features are (1 + 2 * n_frequencies) times the observation's size
@@ -77,7 +77,10 @@ class FourierFeaturesExtractor(BaseFeaturesExtractor):
         obs_dim = int(np.prod(observation_space.shape))
         super().__init__(observation_space, obs_dim * (1 + 2 * n_frequencies))
         self.normalize = BoxNormalizeExtractor(observation_space)
-        self.register_buffer("frequencies", np.pi * 2.0 ** th.arange(n_frequencies, dtype=th.float32))
+        low, high = (np.asarray(bound, dtype=np.float64).ravel() for bound in (observation_space.low, observation_space.high))
+        bounded = th.as_tensor(np.isfinite(low) & np.isfinite(high), dtype=th.float32)
+        octaves = np.pi * 2.0 ** th.arange(n_frequencies, dtype=th.float32)
+        self.register_buffer("frequencies", bounded.unsqueeze(1) * octaves)  # (obs_dim, n_frequencies)
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
         x = self.normalize(observations)

@@ -18,7 +18,15 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
-from sb3_rfpg.policies import Actor, MlpPolicy, PredictionNet, RFPGPolicy, ValueNet, check_box_observation_space
+from sb3_rfpg.policies import (
+    Actor,
+    FourierFeaturesExtractor,
+    MlpPolicy,
+    PredictionNet,
+    RFPGPolicy,
+    ValueNet,
+    check_box_observation_space,
+)
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
@@ -138,7 +146,9 @@ class RFPG(OffPolicyAlgorithm):
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
         the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
-    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch``
+    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch``; unless it
+        names a ``features_extractor_class``, every network sees ``FourierFeaturesExtractor`` features of the
+        observation (sines and cosines at 4 octaves, docs/algorithm.md "Version 0.5")
     :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or wrappers used), 2 for
         debug messages
     :param seed: Seed for the pseudo random generators
@@ -216,6 +226,10 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"improvement_batch_size must be a number of states >= 1 or None, got {improvement_batch_size}")
         if value_target == "best" and n_action_samples < 1:
             raise ValueError("value_target='best' compares sampled actions: set n_action_samples >= 1")
+        # Every network sees Fourier features of the observation unless the caller picks an extractor (a new dict:
+        # policy_kwargs is the caller's). A model saved by 0.4 or older has no such entry and loads with the
+        # policy's own default, BoxNormalizeExtractor, as it was trained
+        policy_kwargs = {"features_extractor_class": FourierFeaturesExtractor, **(policy_kwargs or {})}
         super().__init__(
             policy,
             env,
