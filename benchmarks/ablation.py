@@ -18,17 +18,24 @@ import numpy as np
 
 RESULTS = Path(__file__).parent / "results" / "ablation"
 
-# The defaults of version 0.4 (a gradient step at every env step, no outcome bound): every row measured before 0.5
-# pins them
-V04 = {"train_freq": 1, "outcome_bound": False}
+
+def pinned(base: dict[str, Any], **changes: Any) -> dict[str, Any]:
+    """``base`` with ``changes`` on top; their ``policy_kwargs`` are merged, not replaced."""
+    policy_kwargs = {**base.get("policy_kwargs", {}), **changes.pop("policy_kwargs", {})}
+    return {**base, **changes, **({"policy_kwargs": policy_kwargs} if policy_kwargs else {})}
+
+
+# The defaults of version 0.4 (the networks see the normalised observation, no Fourier features; no outcome bound):
+# every row measured before 0.5 pins them. A features extractor is named by its class in sb3_rfpg.policies
+V04 = {"train_freq": 1, "outcome_bound": False, "policy_kwargs": {"features_extractor_class": "BoxNormalizeExtractor"}}
 # The defaults of version 0.3 (and no policy-improvement term): the rows of results/ablation_long_horizon/ that predate
 # 0.4
-V03 = {**V04, "n_action_samples": 0}
+V03 = pinned(V04, n_action_samples=0)
 # The defaults of version 0.2 (and one-step value targets, no target replay, plain epsilon-greedy): the rows of
 # results/ablation/ and results/ablation_8x8/ that predate 0.3 were measured with them, and pin them
-V02 = {**V03, "horizon": 1, "target_batch_size": 0, "random_action_repeat": 1}
+V02 = pinned(V03, horizon=1, target_batch_size=0, random_action_repeat=1)
 # The defaults before version 0.2 (policy_delay=1, for-loop Adam), with which the rows that pin them were measured
-ALGORITHM_1 = {**V02, "policy_delay": 1, "policy_kwargs": {"optimizer_kwargs": {}}}
+ALGORITHM_1 = pinned(V02, policy_delay=1, policy_kwargs={"optimizer_kwargs": {}})
 # Each variant: RFPG keyword arguments on top of the defaults
 VARIANTS: dict[str, dict[str, Any]] = {
     "default": {},
@@ -38,39 +45,35 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # Every network updated at every gradient step, as Algorithm 1 does
     "algorithm_1": ALGORITHM_1,
     "separate_special_loss": ALGORITHM_1,
-    "sampled": {"value_target": "sampled", **ALGORITHM_1},
-    "best": {"value_target": "best", "n_action_samples": 16, **V02},
-    "improvement": {**ALGORITHM_1, "n_action_samples": 16},
-    "policy_delay_2": {**V02, "policy_delay": 2, "policy_kwargs": {"optimizer_kwargs": {}}},
-    "lr_3e-4": {"learning_rate": 3e-4, **V02},
-    "big_value": {"policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [256, 256], "pn": [64, 64]}}, **V02},
-    "paper": {
-        **V02,
-        "gamma": 0.9,
-        "target_policy_noise": 0.0,
-        "policy_delay": 1,
-        "policy_kwargs": {"n_values": 1, "optimizer_kwargs": {}},
-    },
-    "one_value_head": {"policy_kwargs": {"n_values": 1}, **V02},
-    "no_smoothing": {"target_policy_noise": 0.0, **V02},
-    **{f"gamma_{gamma}": {"gamma": gamma, **V02} for gamma in (0.9, 0.97, 0.98, 0.99)},
-    "eps_0.3": {"exploration_rate": 0.3, **V02},
-    "eps_0.0": {"exploration_rate": 0.0, **V02},
+    "sampled": pinned(ALGORITHM_1, value_target="sampled"),
+    "best": pinned(V02, value_target="best", n_action_samples=16),
+    "improvement": pinned(ALGORITHM_1, n_action_samples=16),
+    "policy_delay_2": pinned(V02, policy_delay=2, policy_kwargs={"optimizer_kwargs": {}}),
+    "lr_3e-4": pinned(V02, learning_rate=3e-4),
+    "big_value": pinned(V02, policy_kwargs={"net_arch": {"pi": [64, 64], "vf": [256, 256], "pn": [64, 64]}}),
+    "paper": pinned(
+        V02, gamma=0.9, target_policy_noise=0.0, policy_delay=1, policy_kwargs={"n_values": 1, "optimizer_kwargs": {}}
+    ),
+    "one_value_head": pinned(V02, policy_kwargs={"n_values": 1}),
+    "no_smoothing": pinned(V02, target_policy_noise=0.0),
+    **{f"gamma_{gamma}": pinned(V02, gamma=gamma) for gamma in (0.9, 0.97, 0.98, 0.99)},
+    "eps_0.3": pinned(V02, exploration_rate=0.3),
+    "eps_0.0": pinned(V02, exploration_rate=0.0),
     # Version 0.3's long-horizon defaults, one at a time: the imagined horizon H, the learned end of episode
     # against the env's own W(s), the target replay and the temporally-extended exploration
-    **{f"horizon_{h}": {**V03, "horizon": h} for h in (1, 3, 10)},
+    **{f"horizon_{h}": pinned(V03, horizon=h) for h in (1, 3, 10)},
     "oracle_w": V03,
-    "no_target_replay": {**V03, "target_batch_size": 0},
-    "no_repeat": {**V03, "random_action_repeat": 1},
-    "no_repeat_eps_0.3": {**V03, "random_action_repeat": 1, "exploration_rate": 0.3},
-    "v0.2_repeat": {**V02, "random_action_repeat": 100},
+    "no_target_replay": pinned(V03, target_batch_size=0),
+    "no_repeat": pinned(V03, random_action_repeat=1),
+    "no_repeat_eps_0.3": pinned(V03, random_action_repeat=1, exploration_rate=0.3),
+    "v0.2_repeat": pinned(V02, random_action_repeat=100),
     # Version 0.4's plateau remedy, the policy-improvement term: over the whole batch instead of 64 states
-    "improvement_whole_batch": {**V04, "improvement_batch_size": None},
-    # Version 0.5's changes, one at a time and together (0.5's defaults): half the gradient steps (one every second
-    # env step), and value targets raised to what the stored segment got from the state
-    "train_freq_2": {**V04, "train_freq": 2},
-    "outcome_bound": {**V04, "outcome_bound": True},
-    "outcome_bound_train_freq_2": {"outcome_bound": True, "train_freq": 2},
+    "improvement_whole_batch": pinned(V04, improvement_batch_size=None),
+    # Version 0.5's changes: half the gradient steps (one every second env step, not kept), and value targets raised
+    # to what the stored segment got from the state, measured before the Fourier features
+    "train_freq_2": pinned(V04, train_freq=2),
+    "outcome_bound": pinned(V04, outcome_bound=True),
+    "outcome_bound_train_freq_2": pinned(V04, outcome_bound=True, train_freq=2),
 }
 
 
@@ -137,7 +140,7 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
     from stable_baselines3.common.callbacks import BaseCallback
 
     import sb3_rfpg_envs  # noqa: F401
-    from sb3_rfpg import RFPG
+    from sb3_rfpg import RFPG, policies
 
     th.set_num_threads(1)
     curve: list[tuple[int, float]] = []
@@ -154,7 +157,11 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
         algorithm = oracle_w_rfpg(env_id)
     else:
         algorithm = RFPG
-    model = algorithm("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **VARIANTS[variant])
+    kwargs = pinned(VARIANTS[variant])
+    extractor = kwargs.get("policy_kwargs", {}).get("features_extractor_class")
+    if isinstance(extractor, str):
+        kwargs["policy_kwargs"]["features_extractor_class"] = getattr(policies, extractor)
+    model = algorithm("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **kwargs)
     start = time.perf_counter()
     model.learn(steps, callback=Evaluate())
     return {"variant": variant, "env_id": env_id, "seed": seed, "curve": curve, "seconds": time.perf_counter() - start}
