@@ -153,11 +153,13 @@ def main(argv: list[str] | None = None) -> None:
     load_before = os.getloadavg()[0]
     timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup, args.algos)
     load_after = os.getloadavg()[0]
+    algos = "" if args.algos == list(ALGOS) else " --algos " + " ".join(f"'{name}'" for name in args.algos)
     lines = [
         "# Speed: RFPG against stock DDPG, TD3 and SAC",
         "",
         f"Written by `python -m benchmarks.speed --rounds {args.rounds} --env-steps {args.env_steps} "
-        f"--gradient-steps {args.gradient_steps}`, all in one process, one torch thread, {args.env} from random starts, "
+        f"--gradient-steps {args.gradient_steps}{algos}`, all in one process, one torch thread, {args.env} from random "
+        "starts, "
         f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, `train_freq=1` and `gradient_steps=1` (each algorithm's "
         f"default) unless a row says otherwise, after {args.warmup} random warm-up steps. "
         f"Median over {args.rounds} interleaved rounds; {os.cpu_count()} CPU cores "
