@@ -29,19 +29,19 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 from sb3_rfpg import RFPG
-from sb3_rfpg.policies import BoxNormalizeExtractor
+from sb3_rfpg.policies import FourierFeaturesExtractor
 
 NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))}
-# The networks' input before 0.5: the observation mapped to [-1, 1], no Fourier features
-NO_FOURIER = {"policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor}}
+# Fourier features of the observation in every network, in place of the observation mapped to [-1, 1]
+FOURIER = {"policy_kwargs": {"features_extractor_class": FourierFeaturesExtractor}}
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
-    # One gradient step per two env steps; no Fourier features; and version 0.4's defaults (neither those nor the
-    # outcome bound)
+    # The options of 0.5, measured and not made defaults: one gradient step per two env steps, Fourier features, the
+    # outcome bound
     "RFPG (train_freq=2)": (RFPG, {"train_freq": 2}),
-    "RFPG (BoxNormalizeExtractor)": (RFPG, NO_FOURIER),
-    "RFPG 0.4": (RFPG, {"outcome_bound": False, **NO_FOURIER}),
+    "RFPG (Fourier features)": (RFPG, FOURIER),
+    "RFPG (outcome_bound=True)": (RFPG, {"outcome_bound": True}),
     # RFPG's defaults, one by one: the imagined horizon, the target replay, the actor and the targets updated at every
     # step, and the for-loop Adam
     **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
@@ -59,8 +59,6 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
             "target_batch_size": 0,
             "random_action_repeat": 1,
             "n_action_samples": 0,
-            "outcome_bound": False,
-            **NO_FOURIER,
         },
     ),
     "DDPG": (DDPG, NOISE),

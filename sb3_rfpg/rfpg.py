@@ -18,15 +18,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
-from sb3_rfpg.policies import (
-    Actor,
-    FourierFeaturesExtractor,
-    MlpPolicy,
-    PredictionNet,
-    RFPGPolicy,
-    ValueNet,
-    check_box_observation_space,
-)
+from sb3_rfpg.policies import Actor, MlpPolicy, PredictionNet, RFPGPolicy, ValueNet, check_box_observation_space
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
@@ -137,7 +129,8 @@ class RFPG(OffPolicyAlgorithm):
         at every step, not only in the few batches that happen to hold one; 0 disables it
     :param outcome_bound: raise each value target to at least what the stored episode got from the state,
         gamma^k * w(s_k) where s_k is the special state that ended it (optimality tightening, He et al. 2017;
-        self-imitation, Oh et al. 2018): a target's value reaches every state of a stored path to it at once
+        self-imitation, Oh et al. 2018): a target's value reaches every state of a stored path to it at once. Off by
+        default: measured on a few lakes only (docs/algorithm.md, "Version 0.5")
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -146,9 +139,9 @@ class RFPG(OffPolicyAlgorithm):
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
         the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
-    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch``; unless it
-        names a ``features_extractor_class``, every network sees ``FourierFeaturesExtractor`` features of the
-        observation (sines and cosines at 4 octaves, docs/algorithm.md "Version 0.5")
+    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch``; with
+        ``features_extractor_class=FourierFeaturesExtractor`` every network sees sines and cosines of the observation
+        (sharper value edges, at a cost near holes: docs/algorithm.md, "Version 0.5")
     :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or wrappers used), 2 for
         debug messages
     :param seed: Seed for the pseudo random generators
@@ -191,7 +184,7 @@ class RFPG(OffPolicyAlgorithm):
         horizon: int = 5,
         target_batch_size: int = 16,
         random_action_repeat: int = 100,
-        outcome_bound: bool = True,
+        outcome_bound: bool = False,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -226,10 +219,6 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"improvement_batch_size must be a number of states >= 1 or None, got {improvement_batch_size}")
         if value_target == "best" and n_action_samples < 1:
             raise ValueError("value_target='best' compares sampled actions: set n_action_samples >= 1")
-        # Every network sees Fourier features of the observation unless the caller picks an extractor (a new dict:
-        # policy_kwargs is the caller's). A model saved by 0.4 or older has no such entry and loads with the
-        # policy's own default, BoxNormalizeExtractor, as it was trained
-        policy_kwargs = {"features_extractor_class": FourierFeaturesExtractor, **(policy_kwargs or {})}
         super().__init__(
             policy,
             env,

@@ -338,7 +338,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     horizon=1,
     target_batch_size=4,
     random_action_repeat=10,
-    outcome_bound=False,
+    outcome_bound=True,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -360,9 +360,6 @@ def assert_has_arguments(model: RFPG, arguments: dict) -> None:
             assert model.device == th.device(value)
         elif name == "stats_window_size":
             assert model._stats_window_size == value
-        elif name == "policy_kwargs":
-            # RFPG's default features extractor joins the given ones
-            assert model.policy_kwargs == {"features_extractor_class": FourierFeaturesExtractor, **value}
         elif name == "action_noise":
             assert isinstance(model.action_noise, NormalActionNoise)
             np.testing.assert_array_equal(model.action_noise._mu, value._mu)
@@ -614,9 +611,13 @@ def test_unbounded_observation_space_builds_without_warnings():
         warnings.simplefilter("error")
         model = make_model(Unbounded(gym.make(ENV_ID)), seed=0)
     extractor = model.actor.features_extractor
-    th.testing.assert_close(extractor.normalize.centre, th.tensor([0.0, 2.0]))
-    th.testing.assert_close(extractor.normalize.half_width, th.tensor([1.0, 2.0]))
-    assert th.all(extractor.frequencies[0] == 0) and th.all(extractor.frequencies[1] > 0)  # no sines where unbounded
+    th.testing.assert_close(extractor.centre, th.tensor([0.0, 2.0]))
+    th.testing.assert_close(extractor.half_width, th.tensor([1.0, 2.0]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        kwargs = dict(features_extractor_class=FourierFeaturesExtractor)
+        fourier = make_model(Unbounded(gym.make(ENV_ID)), seed=0, policy_kwargs=kwargs).actor.features_extractor
+    assert th.all(fourier.frequencies[0] == 0) and th.all(fourier.frequencies[1] > 0)  # no sines where unbounded
 
 
 @pytest.mark.parametrize("algorithm", [DDPG, TD3, SAC])
@@ -989,8 +990,8 @@ def test_improvement_batch_size():
 
 def test_special_state_model_learns_the_lake():
     # P's Ŵ(s, a) learns from the buffer which steps end the episode, with the benchmark's networks: on held-out
-    # transitions it finds 68 % of the steps into a hole and all the steps into the goal, and keeps 98 % of the others
-    # (with the Fourier features of 0.5; without them, 81 %, 100 % and 97 %: fewer false ends, more missed holes)
+    # transitions it finds 81 % of the steps into a hole and all the steps into the goal, and keeps 97 % of the others
+    # (with FourierFeaturesExtractor: 68 %, 100 % and 98 %, fewer false ends and more missed holes)
     env = gym.make(ENV_ID, start="random")
     kwargs = dict(policy_kwargs=dict(net_arch=[64, 64]), batch_size=256, horizon=3)
     model = make_model(env, seed=0, learning_starts=4000, buffer_size=4000, **kwargs)
@@ -1003,9 +1004,9 @@ def test_special_state_model_learns_the_lake():
         predicted = (model.predictor.predict_special_logit(data.observations, data.actions) > 0).squeeze(1)
     w, done = data.state_quantities.squeeze(1), data.dones.squeeze(1) > 0
     assert (w < 0).sum() >= 20 and (w > 0).sum() >= 5  # holes and the goal are in the held-out data
-    assert predicted[w < 0].float().mean() >= 0.6
+    assert predicted[w < 0].float().mean() >= 0.75
     assert predicted[w > 0].float().mean() >= 0.9
-    assert (~predicted[(w == 0) & ~done]).float().mean() >= 0.95
+    assert (~predicted[(w == 0) & ~done]).float().mean() >= 0.9
 
 
 @pytest.mark.parametrize("value_target", ["predicted", "best"])
