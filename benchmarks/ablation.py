@@ -25,9 +25,15 @@ def pinned(base: dict[str, Any], **changes: Any) -> dict[str, Any]:
     return {**base, **changes, **({"policy_kwargs": policy_kwargs} if policy_kwargs else {})}
 
 
-# The defaults of version 0.4 (the networks see the normalised observation, no Fourier features; no outcome bound):
-# every row measured before 0.5 pins them. A features extractor is named by its class in sb3_rfpg.policies
-V04 = {"train_freq": 1, "outcome_bound": False, "policy_kwargs": {"features_extractor_class": "BoxNormalizeExtractor"}}
+# The defaults of versions 0.4 and 0.5 (the networks see the normalised observation, no Fourier features; no outcome
+# bound; P's mean next state, no residual noise): every row measured before 0.6 pins them. A features extractor is
+# named by its class in sb3_rfpg.policies
+V04 = {
+    "train_freq": 1,
+    "outcome_bound": False,
+    "residual_noise": False,
+    "policy_kwargs": {"features_extractor_class": "BoxNormalizeExtractor"},
+}
 # The defaults of version 0.3 (and no policy-improvement term): the rows of results/ablation_long_horizon/ that predate
 # 0.4
 V03 = pinned(V04, n_action_samples=0)
@@ -74,6 +80,11 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "train_freq_2": pinned(V04, train_freq=2),
     "outcome_bound": pinned(V04, outcome_bound=True),
     "outcome_bound_train_freq_2": pinned(V04, outcome_bound=True, train_freq=2),
+    # Version 0.6's defaults (Fourier features, the outcome bound, residual noise), and each of them left out
+    "v0.6": {},
+    "no_residual_noise": {"residual_noise": False},
+    "no_outcome_bound": {"outcome_bound": False},
+    "no_fourier": {"policy_kwargs": {"features_extractor_class": "BoxNormalizeExtractor"}},
 }
 
 

@@ -29,19 +29,21 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 from sb3_rfpg import RFPG
-from sb3_rfpg.policies import FourierFeaturesExtractor
+from sb3_rfpg.policies import BoxNormalizeExtractor
 
 NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))}
-# Fourier features of the observation in every network, in place of the observation mapped to [-1, 1]
-FOURIER = {"policy_kwargs": {"features_extractor_class": FourierFeaturesExtractor}}
+# Versions 0.4 and 0.5: the networks see the observation mapped to [-1, 1], no outcome bound, P's mean next state
+V05 = {"outcome_bound": False, "residual_noise": False, "policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor}}
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
-    # The options of 0.5, measured and not made defaults: one gradient step per two env steps, Fourier features, the
-    # outcome bound
+    # Version 0.6's defaults, one by one: the residual noise, the outcome bound, the Fourier features; and one gradient
+    # step per two env steps (an option)
+    "RFPG (residual_noise=False)": (RFPG, {"residual_noise": False}),
+    "RFPG (outcome_bound=False)": (RFPG, {"outcome_bound": False}),
+    "RFPG (BoxNormalizeExtractor)": (RFPG, {"policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor}}),
+    "RFPG 0.5": (RFPG, V05),
     "RFPG (train_freq=2)": (RFPG, {"train_freq": 2}),
-    "RFPG (Fourier features)": (RFPG, FOURIER),
-    "RFPG (outcome_bound=True)": (RFPG, {"outcome_bound": True}),
     # RFPG's defaults, one by one: the imagined horizon, the target replay, the actor and the targets updated at every
     # step, and the for-loop Adam
     **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
@@ -55,6 +57,7 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG 0.2": (
         RFPG,
         {
+            **V05,
             "horizon": 1,
             "target_batch_size": 0,
             "random_action_repeat": 1,

@@ -236,13 +236,22 @@ class PredictionNet(BaseModel):
         next_obs = th.clamp(next_obs, self.low, self.high)
         return next_obs.reshape((-1, *self.obs_shape))
 
-    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """:return: the predicted next observation p = P(s, a), clipped to the observation space"""
-        return self.next_observation(obs, self.predict_delta(obs, actions))
+    def forward(self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None) -> th.Tensor:
+        """
+        :param noise: added to the predicted change, in the units of ``predict_delta`` (None: none)
+        :return: the predicted next observation p = P(s, a), clipped to the observation space
+        """
+        predicted_delta = self.predict_delta(obs, actions)
+        return self.next_observation(obs, predicted_delta if noise is None else predicted_delta + noise)
 
-    def imagine(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """One imagined step: p = P(s, a) and the probability that p is special, shapes (batch, *obs_shape) and (batch, 1)."""
+    def imagine(self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
+        """
+        One imagined step: p = P(s, a) (plus ``noise``, as in ``forward``) and the probability that the step ends the
+        episode, shapes (batch, *obs_shape) and (batch, 1).
+        """
         predicted_delta, special_logit = self.predict(obs, actions)
+        if noise is not None:
+            predicted_delta = predicted_delta + noise
         return self.next_observation(obs, predicted_delta), th.sigmoid(special_logit)
 
 

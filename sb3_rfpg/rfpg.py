@@ -18,7 +18,15 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
-from sb3_rfpg.policies import Actor, MlpPolicy, PredictionNet, RFPGPolicy, ValueNet, check_box_observation_space
+from sb3_rfpg.policies import (
+    Actor,
+    FourierFeaturesExtractor,
+    MlpPolicy,
+    PredictionNet,
+    RFPGPolicy,
+    ValueNet,
+    check_box_observation_space,
+)
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
@@ -131,6 +139,11 @@ class RFPG(OffPolicyAlgorithm):
         gamma^k * w(s_k) where s_k is the special state that ended it (optimality tightening, He et al. 2017;
         self-imitation, Oh et al. 2018): a target's value reaches every state of a stored path to it at once. Off by
         default: measured on a few lakes only (docs/algorithm.md, "Version 0.5")
+    :param residual_noise: add to each next state that P predicts, in the imagined value targets and in eq. 4's
+        G(P(s, A(s))), the residual s' - P(s, a) of a random transition of the batch: P predicts the mean next
+        state, and G at the mean next state overrates a state beside a hole that a slip falls into (Jensen's gap);
+        a residual drawn from the batch is a sample of the env's own noise (a residual bootstrap), so the targets
+        average G over next states instead. False: P's mean, as the paper reads
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -184,7 +197,8 @@ class RFPG(OffPolicyAlgorithm):
         horizon: int = 5,
         target_batch_size: int = 16,
         random_action_repeat: int = 100,
-        outcome_bound: bool = False,
+        outcome_bound: bool = True,
+        residual_noise: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -219,6 +233,10 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"improvement_batch_size must be a number of states >= 1 or None, got {improvement_batch_size}")
         if value_target == "best" and n_action_samples < 1:
             raise ValueError("value_target='best' compares sampled actions: set n_action_samples >= 1")
+        # Every network sees Fourier features of the observation unless the caller picks an extractor (a new dict:
+        # policy_kwargs is the caller's). A model saved by 0.5 or older has no such entry and loads with the
+        # policy's own default, BoxNormalizeExtractor, as it was trained
+        policy_kwargs = {"features_extractor_class": FourierFeaturesExtractor, **(policy_kwargs or {})}
         super().__init__(
             policy,
             env,
@@ -256,6 +274,7 @@ class RFPG(OffPolicyAlgorithm):
         self.target_batch_size = target_batch_size
         self.random_action_repeat = random_action_repeat
         self.outcome_bound = outcome_bound
+        self.residual_noise = residual_noise
         # The random action each env holds, and for how many more steps
         self._repeats_left = np.zeros(0, dtype=np.int64)
         self._repeated_action = np.zeros(0)
@@ -316,14 +335,16 @@ class RFPG(OffPolicyAlgorithm):
             self._repeats_left[explore] -= 1
         return action, buffer_action
 
-    def _value_targets(self, replay_data: StateQuantitySamples) -> th.Tensor:
+    def _value_targets(self, replay_data: StateQuantitySamples, residuals: th.Tensor | None = None) -> th.Tensor:
         """
         Bootstrapped value targets of the sampled states s (eq. 5 for general states), shape (batch, 1).
 
         Must be called under ``th.no_grad()``.
+
+        :param residuals: P's residuals on a batch, drawn from as imagined next states' noise (``residual_noise``)
         """
         if self.value_target in ("predicted", "best"):
-            targets = self._imagined_targets(replay_data.observations)
+            targets = self._imagined_targets(replay_data.observations, residuals)
             if self.value_target == "best":
                 _, sampled_values = self._best_sampled_actions(replay_data.observations, self.value_net_target)
                 targets = th.maximum(targets, self.gamma * sampled_values)
@@ -349,13 +370,21 @@ class RFPG(OffPolicyAlgorithm):
             actions = (actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
         return actions
 
-    def _imagined_targets(self, observations: th.Tensor) -> th.Tensor:
+    @staticmethod
+    def _draw(residuals: th.Tensor | None, n: int) -> th.Tensor | None:
+        """``n`` rows of ``residuals`` drawn with replacement (None: no noise)."""
+        if residuals is None:
+            return None
+        return residuals[th.randint(len(residuals), (n,), device=residuals.device)]
+
+    def _imagined_targets(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> th.Tensor:
         """
         eq. 5 unrolled ``horizon`` steps through P and A-target, shape (batch, 1).
 
-        From s_0 = s, s_{k+1} = P(s_k, A-target(s_k) + clipped noise). Each imagined step ends the episode with the
-        probability q_k that P's learned Ŵ gives it; an episode that ends at s_{k+1} is worth G-target(s_{k+1}) there,
-        which eq. 5 regresses to W(s_{k+1}), and one that lasts H steps G-target(s_H)::
+        From s_0 = s, s_{k+1} = P(s_k, A-target(s_k) + clipped noise), plus a residual drawn from ``residuals``
+        (P's errors on a batch, in its normalised delta units) at every step when they are given. Each imagined step
+        ends the episode with the probability q_k that P's learned Ŵ gives it; an episode that ends at s_{k+1} is worth
+        G-target(s_{k+1}) there, which eq. 5 regresses to W(s_{k+1}), and one that lasts H steps G-target(s_H)::
 
             V(s) = sum_{k < H-1} gamma^(k+1) * prod_{j<k} (1 - q_j) * q_k * G'(s_{k+1})
                    + gamma^H * prod_{j<H-1} (1 - q_j) * G'(s_H)
@@ -365,11 +394,12 @@ class RFPG(OffPolicyAlgorithm):
         """
         obs = observations
         imagined, special_probs = [], []
+        n = len(observations)
         for _ in range(self.horizon - 1):
-            obs, special_prob = self.predictor.imagine(obs, self._target_actions(obs))
+            obs, special_prob = self.predictor.imagine(obs, self._target_actions(obs), self._draw(residuals, n))
             imagined.append(obs)
             special_probs.append(special_prob)
-        imagined.append(self.predictor(obs, self._target_actions(obs)))
+        imagined.append(self.predictor(obs, self._target_actions(obs), self._draw(residuals, n)))
         # G-target of every imagined state in one batched pass: (horizon, batch, 1)
         values = self.value_net_target(th.cat(imagined)).min(dim=1, keepdim=True).values.reshape(self.horizon, -1, 1)
         # Probability that the imagined episode ends at step k+1: (1 - q_0) ... (1 - q_{k-1}) q_k, the last step gets the rest
@@ -449,9 +479,10 @@ class RFPG(OffPolicyAlgorithm):
                 predicted_delta = predicted_delta[:batch_size]
             else:
                 predicted_delta = self.predictor.predict_delta(observations, actions)
-            prediction_loss = F.mse_loss(
-                predicted_delta, self.predictor.delta_target(observations, replay_data.next_observations)
-            )
+            delta_target = self.predictor.delta_target(observations, replay_data.next_observations)
+            prediction_loss = F.mse_loss(predicted_delta, delta_target)
+            # P's errors on the batch: samples of the env's noise around the mean next state that P predicts
+            residuals = (delta_target - predicted_delta).detach() if self.residual_noise else None
             if self.horizon > 1:
                 # Balanced: special steps are rare, and a spurious end costs the value target little (_imagined_targets)
                 n_special = special_labels.sum()
@@ -466,7 +497,7 @@ class RFPG(OffPolicyAlgorithm):
 
             with th.no_grad():
                 # eq. 5: general states are regressed to gamma * G-target(p), special states to their own w
-                value_targets = self._value_targets(replay_data)  # (batch, 1)
+                value_targets = self._value_targets(replay_data, residuals)  # (batch, 1)
 
             # Optimize the value network G, line 9, eq. 6: (target - G)^2 for every value network
             values = self.value_net(th.cat([observations, special_next_obs]))
@@ -482,7 +513,8 @@ class RFPG(OffPolicyAlgorithm):
                 # Optimize the action network A, line 10, eq. 4: -G(P(s, A(s))); the gradient flows through P and G,
                 # but only A's parameters receive it
                 policy_actions = self.actor(observations)
-                action_values = self.value_net(self.predictor(observations, policy_actions)).min(dim=1, keepdim=True).values
+                predicted_next = self.predictor(observations, policy_actions, self._draw(residuals, batch_size))
+                action_values = self.value_net(predicted_next).min(dim=1, keepdim=True).values
                 actor_loss = -action_values.mean()
                 if self.n_action_samples > 0:
                     # Policy improvement: pull A(s) towards a sampled action that G(P(s, .)) rates higher

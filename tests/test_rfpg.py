@@ -913,11 +913,15 @@ def hand_set_model(horizon: int, special_probs: tuple[float, ...]) -> tuple[RFPG
     step = th.tensor([1.0, 0.0])
     probs = th.tensor(special_probs)
 
-    def imagine(obs, actions):
-        return obs + step, probs[obs[:, 0].long()].reshape(-1, 1)
+    def forward(obs, actions, noise=None):
+        # The noise is in P's delta units, which are cells here (half-widths of 1)
+        return obs + step if noise is None else obs + step + noise
+
+    def imagine(obs, actions, noise=None):
+        return forward(obs, actions, noise), probs[obs[:, 0].long()].reshape(-1, 1)
 
     model.predictor.imagine = imagine
-    model.predictor.forward = lambda obs, actions: obs + step
+    model.predictor.forward = forward
     model.value_net_target.forward = lambda obs: th.stack([obs[:, 0] / 10, obs[:, 0] / 10 + 1], dim=1)
     return model, th.zeros((1, 2))
 
@@ -943,6 +947,46 @@ def test_imagined_target_stops_at_special_states(horizon, special_probs, expecte
         target = model._imagined_targets(observations)
     assert target.shape == (1, 1)
     assert target.item() == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    "horizon, residual, expected",
+    [
+        # one step that the residual takes one cell further: gamma * G'(s + 2)
+        (1, 1.0, 0.5 * 0.2),
+        # three steps of it: gamma^3 * G'(s + 6)
+        (3, 1.0, 0.125 * 0.6),
+        # a residual that cancels P's step: the imagined state stays at x = 0
+        (3, -1.0, 0.0),
+    ],
+)
+def test_imagined_target_adds_drawn_residuals(horizon, residual, expected):
+    # Every imagined step draws a residual from the ones given; with a single one, every draw is that one
+    model, observations = hand_set_model(horizon, (0.0,) * 8)
+    residuals = th.tensor([[residual, 0.0]])
+    with th.no_grad():
+        assert model._imagined_targets(observations, residuals).item() == pytest.approx(expected)
+        assert model._imagined_targets(observations).item() == pytest.approx(0.5**horizon * horizon / 10)
+
+
+def test_residual_draws_are_rows_of_the_batch():
+    residuals = th.arange(10.0).reshape(5, 2)
+    draws = RFPG._draw(residuals, 1000)
+    assert draws.shape == (1000, 2)
+    # Each draw is one of the rows, and every row is drawn
+    rows = {tuple(row.tolist()) for row in draws}
+    assert rows == {tuple(row.tolist()) for row in residuals}
+    assert RFPG._draw(None, 3) is None
+
+
+def test_residual_noise_changes_the_update():
+    # Switched off, no residual enters the value targets or the actor loss: the same seed then learns something else
+    def value_net_after(residual_noise: bool) -> th.Tensor:
+        model = make_model(seed=0, residual_noise=residual_noise)
+        model.learn(150)
+        return parameters_to_vector(model.value_net.parameters()).detach()
+
+    assert not th.equal(value_net_after(True), value_net_after(False))
 
 
 @pytest.mark.parametrize(
