@@ -33,7 +33,12 @@ from sb3_rfpg.policies import BoxNormalizeExtractor
 
 NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))}
 # Versions 0.4 and 0.5: the networks see the observation mapped to [-1, 1], no outcome bound, P's mean next state
-V05 = {"outcome_bound": False, "residual_noise": False, "policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor}}
+V05 = {
+    "gamma": 0.95,
+    "outcome_bound": False,
+    "residual_noise": False,
+    "policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor},
+}
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),

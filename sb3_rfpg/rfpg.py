@@ -182,7 +182,7 @@ class RFPG(OffPolicyAlgorithm):
         learning_starts: int = 1000,
         batch_size: int = 256,
         tau: float = 0.005,
-        gamma: float = 0.95,
+        gamma: float = 0.99,
         train_freq: int | tuple[int, str] = 1,
         gradient_steps: int = 1,
         exploration_rate: float | Schedule = 0.1,

@@ -772,7 +772,7 @@ NOT_FORWARDED = {
     "monitor_wrapper",
 }
 # Defaults RFPG changes on purpose (train_freq=1 means the parent's (1, "step"))
-DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "gamma": 0.95, "train_freq": 1}
+DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "train_freq": 1}
 
 
 def test_signature_forwards_parent_arguments():
