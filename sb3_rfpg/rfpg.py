@@ -31,21 +31,24 @@ from sb3_rfpg.policies import (
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
 VALUE_TARGETS = ("predicted", "best", "sampled")
+# Settings that a model saved before they existed goes on training with: what its version did
+SETTINGS_BEFORE = {"outcome_bound": False, "residual_noise": False}
 
 
-def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
+def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any] | None:
     """
     Read the ``data`` member of a saved model and raise a ``ValueError`` that says what to do when it cannot be
     an RFPG model: a damaged file, or a model of another algorithm. Reads the file only.
 
     :param path: what ``RFPG.load`` was given
+    :return: the ``data`` member as JSON (its objects serialised), or None where SB3's load is left to say what is wrong
     """
     if isinstance(path, (str, pathlib.Path)):
         path = pathlib.Path(path)
         if not path.exists() and path.with_suffix(".zip").exists():
             path = path.with_suffix(".zip")
         if not path.is_file():
-            return  # SB3's load names a missing file
+            return None  # SB3's load names a missing file
     name = path if isinstance(path, pathlib.Path) else "the saved model"
     position = None if isinstance(path, pathlib.Path) else path.tell()
     try:
@@ -62,7 +65,7 @@ def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
             "Save or copy the model again."
         ) from error
     except (json.JSONDecodeError, UnicodeDecodeError):
-        return  # SB3's load raises its own error for a garbled data member
+        return None  # SB3's load raises its own error for a garbled data member
     finally:
         if position is not None:
             path.seek(position)  # type: ignore[union-attr]
@@ -76,6 +79,7 @@ def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
         else:
             hint = f"the model of another algorithm, whose policy comes from {module}: load it with that algorithm's load"
         raise ValueError(f"{name} is not an RFPG model. It holds {hint}.")
+    return data
 
 
 class RFPG(OffPolicyAlgorithm):
@@ -99,7 +103,8 @@ class RFPG(OffPolicyAlgorithm):
     :param learning_starts: how many steps of uniformly random actions to collect before learning starts
     :param batch_size: Minibatch size n of each gradient update (Algorithm 1, line 8)
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
-    :param gamma: the discount ("attenuation coefficient") of eq. 5
+    :param gamma: the discount ("attenuation coefficient") of eq. 5; 0.99, so that a goal 70 steps away is still
+        worth about half its w (docs/algorithm.md, "Version 0.6")
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
         like ``(5, "step")`` or ``(2, "episode")``. 2 halves the time per env step, at a cost in learning on the
         longest lakes (docs/algorithm.md, "Version 0.5")
@@ -137,13 +142,13 @@ class RFPG(OffPolicyAlgorithm):
         at every step, not only in the few batches that happen to hold one; 0 disables it
     :param outcome_bound: raise each value target to at least what the stored episode got from the state,
         gamma^k * w(s_k) where s_k is the special state that ended it (optimality tightening, He et al. 2017;
-        self-imitation, Oh et al. 2018): a target's value reaches every state of a stored path to it at once. Off by
-        default: measured on a few lakes only (docs/algorithm.md, "Version 0.5")
+        self-imitation, Oh et al. 2018): a target's value reaches every state of a stored path to it at once
+        (docs/algorithm.md, "Version 0.5")
     :param residual_noise: add to each next state that P predicts, in the imagined value targets and in eq. 4's
         G(P(s, A(s))), the residual s' - P(s, a) of a random transition of the batch: P predicts the mean next
         state, and G at the mean next state overrates a state beside a hole that a slip falls into (Jensen's gap);
         a residual drawn from the batch is a sample of the env's own noise (a residual bootstrap), so the targets
-        average G over next states instead. False: P's mean, as the paper reads
+        average G over next states instead (docs/algorithm.md, "Version 0.6"). False: P's mean, as the paper reads
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -152,9 +157,10 @@ class RFPG(OffPolicyAlgorithm):
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
         the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
-    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch``; with
-        ``features_extractor_class=FourierFeaturesExtractor`` every network sees sines and cosines of the observation
-        (sharper value edges, at a cost near holes: docs/algorithm.md, "Version 0.5")
+    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch``; unless it
+        names a ``features_extractor_class``, every network sees ``FourierFeaturesExtractor`` features of the
+        observation (sines and cosines at 4 octaves, sharper value edges: docs/algorithm.md, "Version 0.5");
+        ``BoxNormalizeExtractor`` is the observation mapped to [-1, 1] alone, as before 0.6
     :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or wrappers used), 2 for
         debug messages
     :param seed: Seed for the pseudo random generators
@@ -573,8 +579,8 @@ class RFPG(OffPolicyAlgorithm):
         force_reset: bool = True,
         **kwargs,
     ) -> SelfRFPG:
-        check_model_file(path)
-        return super().load(
+        data = check_model_file(path)
+        model = super().load(
             path,
             env=env,
             device=device,
@@ -583,6 +589,11 @@ class RFPG(OffPolicyAlgorithm):
             force_reset=force_reset,
             **kwargs,
         )
+        # A model of an older version goes on learning as it did, not with the defaults that came later
+        for name, value in SETTINGS_BEFORE.items():
+            if data is not None and name not in data and name not in kwargs:
+                setattr(model, name, value)
+        return model
 
     def set_parameters(
         self,

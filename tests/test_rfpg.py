@@ -1105,3 +1105,19 @@ def test_model_of_version_0_4_loads_with_its_own_extractor(tmp_path):
     np.testing.assert_array_equal(
         loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
     )
+
+
+def test_model_of_an_older_version_goes_on_learning_as_it_did(tmp_path):
+    # 0.5 saved no residual_noise and 0.4 no outcome_bound: both were off then, and stay off for such a model
+    model = make_model(seed=0)
+    model.learn(150)
+    model.save(tmp_path / "v0.6")
+    for name in ("outcome_bound", "residual_noise"):
+        delattr(model, name)
+    model.save(tmp_path / "v0.4")
+    loaded = RFPG.load(tmp_path / "v0.4", env=gym.make(ENV_ID))
+    assert loaded.outcome_bound is False and loaded.residual_noise is False
+    loaded.learn(50)
+    # A model saved with the settings keeps them, and load's keyword arguments still come first
+    assert RFPG.load(tmp_path / "v0.6").residual_noise is True
+    assert RFPG.load(tmp_path / "v0.4", residual_noise=True).residual_noise is True
