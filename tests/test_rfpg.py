@@ -338,14 +338,15 @@ NON_DEFAULT_ARGUMENTS = dict(
     horizon=1,
     target_batch_size=4,
     random_action_repeat=10,
-    outcome_bound=True,
+    outcome_bound=False,
+    residual_noise=False,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
     optimize_memory_usage=True,
     stats_window_size=10,
     tensorboard_log="set in the test",
-    policy_kwargs=dict(net_arch=[8, 8], n_values=3),
+    policy_kwargs=dict(net_arch=[8, 8], n_values=3, features_extractor_class=BoxNormalizeExtractor),
     verbose=1,
     seed=7,
     device="cpu",
@@ -609,14 +610,16 @@ def test_unbounded_observation_space_builds_without_warnings():
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        model = make_model(Unbounded(gym.make(ENV_ID)), seed=0)
+        kwargs = dict(features_extractor_class=BoxNormalizeExtractor)
+        model = make_model(Unbounded(gym.make(ENV_ID)), seed=0, policy_kwargs=kwargs)
     extractor = model.actor.features_extractor
     th.testing.assert_close(extractor.centre, th.tensor([0.0, 2.0]))
     th.testing.assert_close(extractor.half_width, th.tensor([1.0, 2.0]))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        kwargs = dict(features_extractor_class=FourierFeaturesExtractor)
-        fourier = make_model(Unbounded(gym.make(ENV_ID)), seed=0, policy_kwargs=kwargs).actor.features_extractor
+        # The default extractor: Fourier features
+        fourier = make_model(Unbounded(gym.make(ENV_ID)), seed=0).actor.features_extractor
+    assert isinstance(fourier, FourierFeaturesExtractor)
     assert th.all(fourier.frequencies[0] == 0) and th.all(fourier.frequencies[1] > 0)  # no sines where unbounded
 
 
@@ -1035,9 +1038,11 @@ def test_improvement_batch_size():
 def test_special_state_model_learns_the_lake():
     # P's Ŵ(s, a) learns from the buffer which steps end the episode, with the benchmark's networks: on held-out
     # transitions it finds 81 % of the steps into a hole and all the steps into the goal, and keeps 97 % of the others
-    # (with FourierFeaturesExtractor: 68 %, 100 % and 98 %, fewer false ends and more missed holes)
+    # (with FourierFeaturesExtractor, the default since 0.6: 63 % of the steps into a hole; fewer false ends and more
+    # missed holes). Measured on the observation mapped to [-1, 1], the networks' input before 0.6
     env = gym.make(ENV_ID, start="random")
-    kwargs = dict(policy_kwargs=dict(net_arch=[64, 64]), batch_size=256, horizon=3)
+    policy_kwargs = dict(net_arch=[64, 64], features_extractor_class=BoxNormalizeExtractor)
+    kwargs = dict(policy_kwargs=policy_kwargs, batch_size=256, horizon=3)
     model = make_model(env, seed=0, learning_starts=4000, buffer_size=4000, **kwargs)
     model.learn(4000)  # uniformly random actions, no updates yet
     model.train(gradient_steps=2000, batch_size=256)
