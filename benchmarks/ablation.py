@@ -90,6 +90,17 @@ VARIANTS: dict[str, dict[str, Any]] = {
 }
 
 
+def variant_kwargs(variant: str) -> dict[str, Any]:
+    """RFPG's keyword arguments for ``variant`` (a new dict), with a features extractor named by its class resolved."""
+    from sb3_rfpg import policies
+
+    kwargs = pinned(VARIANTS[variant])
+    extractor = kwargs.get("policy_kwargs", {}).get("features_extractor_class")
+    if isinstance(extractor, str):
+        kwargs["policy_kwargs"]["features_extractor_class"] = getattr(policies, extractor)
+    return kwargs
+
+
 def separate_special_loss_rfpg():
     """RFPG whose value loss averages the special states apart from the general states and adds both means."""
     from torch.nn import functional as F
@@ -153,7 +164,7 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
     from stable_baselines3.common.callbacks import BaseCallback
 
     import sb3_rfpg_envs  # noqa: F401
-    from sb3_rfpg import RFPG, policies
+    from sb3_rfpg import RFPG
 
     th.set_num_threads(1)
     curve: list[tuple[int, float]] = []
@@ -170,11 +181,7 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
         algorithm = oracle_w_rfpg(env_id)
     else:
         algorithm = RFPG
-    kwargs = pinned(VARIANTS[variant])
-    extractor = kwargs.get("policy_kwargs", {}).get("features_extractor_class")
-    if isinstance(extractor, str):
-        kwargs["policy_kwargs"]["features_extractor_class"] = getattr(policies, extractor)
-    model = algorithm("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **kwargs)
+    model = algorithm("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **variant_kwargs(variant))
     start = time.perf_counter()
     model.learn(steps, callback=Evaluate())
     return {"variant": variant, "env_id": env_id, "seed": seed, "curve": curve, "seconds": time.perf_counter() - start}

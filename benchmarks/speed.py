@@ -28,17 +28,11 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
+from benchmarks.ablation import variant_kwargs
 from sb3_rfpg import RFPG
 from sb3_rfpg.policies import BoxNormalizeExtractor
 
 NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))}
-# Versions 0.4 and 0.5: the networks see the observation mapped to [-1, 1], no outcome bound, P's mean next state
-V05 = {
-    "gamma": 0.95,
-    "outcome_bound": False,
-    "residual_noise": False,
-    "policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor},
-}
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
@@ -47,7 +41,8 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG (residual_noise=False)": (RFPG, {"residual_noise": False}),
     "RFPG (outcome_bound=False)": (RFPG, {"outcome_bound": False}),
     "RFPG (BoxNormalizeExtractor)": (RFPG, {"policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor}}),
-    "RFPG 0.5": (RFPG, V05),
+    # Versions 0.4 and 0.5 had the same defaults (ablation.py's v0.4 row)
+    "RFPG 0.5": (RFPG, variant_kwargs("v0.4")),
     "RFPG (train_freq=2)": (RFPG, {"train_freq": 2}),
     # RFPG's defaults, one by one: the imagined horizon, the target replay, the actor and the targets updated at every
     # step, and the for-loop Adam
@@ -59,16 +54,7 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG (policy_delay=1)": (RFPG, {"policy_delay": 1}),
     "RFPG (unfused Adam)": (RFPG, {"policy_kwargs": {"optimizer_kwargs": {}}}),
     # Version 0.2's defaults: one-step targets, no target replay, plain epsilon-greedy, no improvement term
-    "RFPG 0.2": (
-        RFPG,
-        {
-            **V05,
-            "horizon": 1,
-            "target_batch_size": 0,
-            "random_action_repeat": 1,
-            "n_action_samples": 0,
-        },
-    ),
+    "RFPG 0.2": (RFPG, variant_kwargs("v0.2")),
     "DDPG": (DDPG, NOISE),
     # What the fused Adam, RFPG's default, would do for DDPG: not stock, shown for a fair reading of the ratio
     "DDPG (fused Adam)": (DDPG, {**NOISE, "policy_kwargs": {"optimizer_kwargs": {"fused": True}}}),

@@ -230,29 +230,28 @@ class PredictionNet(BaseModel):
         """Ŵ(s, a): the logit of the probability that s' is special, shape (batch, 1)"""
         return self.special_net(self._inputs(obs, actions))
 
-    def next_observation(self, obs: th.Tensor, predicted_delta: th.Tensor) -> th.Tensor:
-        """:return: s + the predicted change, clipped to the observation space, in the shape of ``obs``"""
+    def next_observation(self, obs: th.Tensor, predicted_delta: th.Tensor, noise: th.Tensor | None = None) -> th.Tensor:
+        """
+        :param noise: added to the predicted change, in the units of ``predict_delta`` (None: none)
+        :return: s + the predicted change, clipped to the observation space, in the shape of ``obs``
+        """
+        if noise is not None:
+            predicted_delta = predicted_delta + noise
         next_obs = th.flatten(obs, start_dim=1) + predicted_delta * self.half_width
         next_obs = th.clamp(next_obs, self.low, self.high)
         return next_obs.reshape((-1, *self.obs_shape))
 
     def forward(self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None) -> th.Tensor:
-        """
-        :param noise: added to the predicted change, in the units of ``predict_delta`` (None: none)
-        :return: the predicted next observation p = P(s, a), clipped to the observation space
-        """
-        predicted_delta = self.predict_delta(obs, actions)
-        return self.next_observation(obs, predicted_delta if noise is None else predicted_delta + noise)
+        """:return: the predicted next observation p = P(s, a) (plus ``noise``, as in ``next_observation``)"""
+        return self.next_observation(obs, self.predict_delta(obs, actions), noise)
 
     def imagine(self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
         """
-        One imagined step: p = P(s, a) (plus ``noise``, as in ``forward``) and the probability that the step ends the
-        episode, shapes (batch, *obs_shape) and (batch, 1).
+        One imagined step: p = P(s, a) (plus ``noise``, as in ``next_observation``) and the probability that the step
+        ends the episode, shapes (batch, *obs_shape) and (batch, 1).
         """
         predicted_delta, special_logit = self.predict(obs, actions)
-        if noise is not None:
-            predicted_delta = predicted_delta + noise
-        return self.next_observation(obs, predicted_delta), th.sigmoid(special_logit)
+        return self.next_observation(obs, predicted_delta, noise), th.sigmoid(special_logit)
 
 
 class RFPGPolicy(BasePolicy):

@@ -590,9 +590,10 @@ class RFPG(OffPolicyAlgorithm):
             **kwargs,
         )
         # A model of an older version goes on learning as it did, not with the defaults that came later
-        for name, value in SETTINGS_BEFORE.items():
-            if data is not None and name not in data and name not in kwargs:
-                setattr(model, name, value)
+        if data is not None:
+            for name, value in SETTINGS_BEFORE.items():
+                if name not in data and name not in kwargs:
+                    setattr(model, name, value)
         return model
 
     def set_parameters(
