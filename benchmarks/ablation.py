@@ -25,10 +25,13 @@ def pinned(base: dict[str, Any], **changes: Any) -> dict[str, Any]:
     return {**base, **changes, **({"policy_kwargs": policy_kwargs} if policy_kwargs else {})}
 
 
+# The defaults of version 0.6: epsilon-greedy from the first step, not all random until the first w != 0
+V06 = {"explore_until_outcome": False}
 # The defaults of versions 0.4 and 0.5 (gamma 0.95; the networks see the normalised observation, no Fourier features;
 # no outcome bound; P's mean next state, no residual noise): every row measured before 0.6 pins them. A features extractor is
 # named by its class in sb3_rfpg.policies
 V04 = {
+    **V06,
     "gamma": 0.95,
     "train_freq": 1,
     "outcome_bound": False,
@@ -82,11 +85,14 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "outcome_bound": pinned(V04, outcome_bound=True),
     "outcome_bound_train_freq_2": pinned(V04, outcome_bound=True, train_freq=2),
     # Version 0.6's defaults (gamma 0.99, Fourier features, the outcome bound, residual noise), and each of them left out
-    "v0.6": {},
-    "gamma_0.95": {"gamma": 0.95},
-    "no_residual_noise": {"residual_noise": False},
-    "no_outcome_bound": {"outcome_bound": False},
-    "no_fourier": {"policy_kwargs": {"features_extractor_class": "BoxNormalizeExtractor"}},
+    "v0.6": V06,
+    "gamma_0.95": pinned(V06, gamma=0.95),
+    "no_residual_noise": pinned(V06, residual_noise=False),
+    "no_outcome_bound": pinned(V06, outcome_bound=False),
+    "no_fourier": pinned(V06, policy_kwargs={"features_extractor_class": "BoxNormalizeExtractor"}),
+    # Version 0.7's defaults, and all random until the first w != 0 left out (= v0.6)
+    "v0.7": {},
+    "no_explore_until_outcome": {"explore_until_outcome": False},
 }
 
 

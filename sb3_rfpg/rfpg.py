@@ -17,7 +17,7 @@ from stable_baselines3.common.utils import FloatSchedule, polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
-from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
+from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
 from sb3_rfpg.policies import (
     Actor,
     FourierFeaturesExtractor,
@@ -32,7 +32,7 @@ SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
 VALUE_TARGETS = ("predicted", "best", "sampled")
 # Settings that a model saved before they existed goes on training with: what its version did
-SETTINGS_BEFORE = {"outcome_bound": False, "residual_noise": False}
+SETTINGS_BEFORE = {"outcome_bound": False, "residual_noise": False, "explore_until_outcome": False}
 
 
 def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any] | None:
@@ -149,6 +149,11 @@ class RFPG(OffPolicyAlgorithm):
         state, and G at the mean next state overrates a state beside a hole that a slip falls into (Jensen's gap);
         a residual drawn from the batch is a sample of the env's own noise (a residual bootstrap), so the targets
         average G over next states instead (docs/algorithm.md, "Version 0.6"). False: P's mean, as the paper reads
+    :param explore_until_outcome: act with epsilon = 1 (every action random, held as ``random_action_repeat`` says)
+        until the first state with w != 0 is stored: before that every w is 0, G has nothing to rate and eq. 4's
+        gradient only follows the networks' initialisation, which steers A to wherever that happens to peak instead
+        of exploring (a car parked in MountainCar's valley). ``exploration_rate`` applies from then on
+        (docs/algorithm.md, "Version 0.7")
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -205,6 +210,7 @@ class RFPG(OffPolicyAlgorithm):
         random_action_repeat: int = 100,
         outcome_bound: bool = True,
         residual_noise: bool = True,
+        explore_until_outcome: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -281,6 +287,9 @@ class RFPG(OffPolicyAlgorithm):
         self.random_action_repeat = random_action_repeat
         self.outcome_bound = outcome_bound
         self.residual_noise = residual_noise
+        self.explore_until_outcome = explore_until_outcome
+        # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
+        self._outcome_known = False
         # The random action each env holds, and for how many more steps
         self._repeats_left = np.zeros(0, dtype=np.int64)
         self._repeated_action = np.zeros(0)
@@ -304,7 +313,7 @@ class RFPG(OffPolicyAlgorithm):
         super()._setup_model()
         self._create_aliases()
         self.exploration_schedule = FloatSchedule(self.exploration_rate)
-        self.current_exploration_rate = self.exploration_schedule(self._current_progress_remaining)
+        self.current_exploration_rate = self._exploration_rate()
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -313,9 +322,28 @@ class RFPG(OffPolicyAlgorithm):
         self.value_net_target = self.policy.value_net_target
         self.predictor = self.policy.predictor
 
+    def _exploration_rate(self) -> float:
+        """epsilon of Algorithm 1 line 6: the schedule's, or 1 while no w != 0 is known (``explore_until_outcome``)."""
+        if self.explore_until_outcome and not self._outcome_known:
+            return 1.0
+        return self.exploration_schedule(self._current_progress_remaining)
+
     def _on_step(self) -> None:
-        self.current_exploration_rate = self.exploration_schedule(self._current_progress_remaining)
+        self.current_exploration_rate = self._exploration_rate()
         self.logger.record("rollout/exploration_rate", self.current_exploration_rate)
+
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[arg-type]
+        if not self._outcome_known:
+            self._outcome_known = bool((read_state_quantities(infos) != 0).any())
 
     def _sample_action(
         self,
@@ -594,6 +622,7 @@ class RFPG(OffPolicyAlgorithm):
             for name, value in SETTINGS_BEFORE.items():
                 if name not in data and name not in kwargs:
                     setattr(model, name, value)
+            model.current_exploration_rate = model._exploration_rate()
         return model
 
     def set_parameters(

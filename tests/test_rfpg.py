@@ -340,6 +340,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     random_action_repeat=10,
     outcome_bound=False,
     residual_noise=False,
+    explore_until_outcome=False,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -662,7 +663,9 @@ def rescaled_env() -> gym.Env:
     return RescaleAction(gym.make(ENV_ID), np.zeros(2, dtype=np.float32), np.full(2, 4.0, dtype=np.float32))
 
 
-def explore(exploration_rate, n_steps: int = 1000, random_action_repeat: int = 1) -> tuple[RFPG, np.ndarray, np.ndarray]:
+def explore(
+    exploration_rate, n_steps: int = 1000, random_action_repeat: int = 1, explore_until_outcome: bool = False
+) -> tuple[RFPG, np.ndarray, np.ndarray]:
     """
     Collect ``n_steps`` with a frozen action network (no warm-up, no update).
     :return: the model, the buffer actions and whether each was random (it differs from A(s))
@@ -672,6 +675,7 @@ def explore(exploration_rate, n_steps: int = 1000, random_action_repeat: int = 1
         env,
         exploration_rate=exploration_rate,
         random_action_repeat=random_action_repeat,
+        explore_until_outcome=explore_until_outcome,
         learning_starts=0,
         gradient_steps=0,
         seed=0,
@@ -723,7 +727,15 @@ def test_exploration_schedule(tmp_path):
 
     env = rescaled_env()
     n_steps = 1000
-    model = make_model(env, exploration_rate=schedule, random_action_repeat=1, learning_starts=0, gradient_steps=0, seed=0)
+    model = make_model(
+        env,
+        exploration_rate=schedule,
+        random_action_repeat=1,
+        explore_until_outcome=False,
+        learning_starts=0,
+        gradient_steps=0,
+        seed=0,
+    )
     model.set_logger(configure(str(tmp_path), ["csv"]))
     model.learn(n_steps, log_interval=1)
 
@@ -744,6 +756,35 @@ def test_exploration_schedule(tmp_path):
     model.save(tmp_path / "rfpg.zip")
     loaded = RFPG.load(tmp_path / "rfpg.zip")
     assert loaded.exploration_schedule(0.25) == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize("explore_until_outcome", [True, False])
+def test_explore_until_outcome(explore_until_outcome):
+    # epsilon = 1 until the first stored w != 0 (here a hole or the goal), then the schedule's epsilon = 0
+    model, _, is_random = explore(0.0, n_steps=300, explore_until_outcome=explore_until_outcome)
+    if not explore_until_outcome:
+        # The schedule's epsilon from the first step (this frozen A need not find an outcome at all)
+        assert not is_random.any()
+        return
+    state_quantities = model.replay_buffer.state_quantities[: model.replay_buffer.pos, 0]
+    first = int(np.flatnonzero(state_quantities != 0)[0])
+    assert first >= 2, "the check needs a few steps before the first outcome"
+    assert is_random[: first + 1].all() and not is_random[first + 1 :].any()
+    assert model._outcome_known and model.current_exploration_rate == 0.0
+
+
+def test_explore_until_outcome_waits_for_an_outcome(tmp_path):
+    # MountainCar has no failures and random steps seldom reach the flag: 200 steps all random, and logged as such;
+    # a saved model that has seen an outcome does not go back to epsilon = 1
+    model = make_model("RewardFreeMountainCarContinuous-v0", exploration_rate=0.0, learning_starts=0, gradient_steps=0, seed=0)
+    model.learn(200)
+    assert not model._outcome_known and model.current_exploration_rate == 1.0
+    model._outcome_known = True
+    model._on_step()
+    assert model.current_exploration_rate == 0.0
+    model.save(tmp_path / "rfpg.zip")
+    loaded = RFPG.load(tmp_path / "rfpg.zip")
+    assert loaded._outcome_known and loaded.current_exploration_rate == 0.0
 
 
 def test_save_load_keeps_current_exploration_rate(tmp_path):
@@ -1113,15 +1154,17 @@ def test_model_of_version_0_4_loads_with_its_own_extractor(tmp_path):
 
 
 def test_model_of_an_older_version_goes_on_learning_as_it_did(tmp_path):
-    # 0.5 saved no residual_noise and 0.4 no outcome_bound: both were off then, and stay off for such a model
+    # 0.6 saved no explore_until_outcome (nor whether an outcome was seen), 0.5 no residual_noise and 0.4 no
+    # outcome_bound: all were off then, and stay off for such a model
     model = make_model(seed=0)
     model.learn(150)
     model.save(tmp_path / "v0.6")
-    for name in ("outcome_bound", "residual_noise"):
+    for name in ("outcome_bound", "residual_noise", "explore_until_outcome", "_outcome_known"):
         delattr(model, name)
     model.save(tmp_path / "v0.4")
     loaded = RFPG.load(tmp_path / "v0.4", env=gym.make(ENV_ID))
-    assert loaded.outcome_bound is False and loaded.residual_noise is False
+    assert loaded.outcome_bound is False and loaded.residual_noise is False and loaded.explore_until_outcome is False
+    assert loaded.current_exploration_rate == pytest.approx(0.1)
     loaded.learn(50)
     # A model saved with the settings keeps them, and load's keyword arguments still come first
     assert RFPG.load(tmp_path / "v0.6").residual_noise is True
