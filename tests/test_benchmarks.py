@@ -61,7 +61,12 @@ def test_hyperparams_files(config):
             assert entry["learning_starts"] == 1000
             assert entry["n_timesteps"] == (20_000 if env_id in (LAKE, suite.GOAL_LAKES[LAKE]) else 40_000)
             assert entry["env_kwargs"]["start"] == "random"
-            designs = {"ddpg_goal": "goal_distance", "ddpg_goal_w3": "goal_distance", "ddpg_potential": "potential"}
+            designs = {
+                "ddpg_goal": "goal_distance",
+                "ddpg_goal_w3": "goal_distance",
+                "sac_goal": "goal_distance",
+                "ddpg_potential": "potential",
+            }
             reward = "shaped" if config.startswith("ddpg_shaped") else designs.get(config, "sparse")
             assert entry["env_kwargs"].get("reward", "sparse") == reward
         else:

@@ -3,8 +3,9 @@
 ``test_learns_the_lake`` is CI-sized (7,500 steps on the 4x4 lake): it fails if learning is broken.
 ``test_learns_the_long_lake`` is the long-horizon check: on the 8x8 lake the start is about 50 steps from the goal,
 and with the defaults (imagined value targets over ``horizon=5`` steps) seed 4 is at 80 % or more after 10,000 steps,
-where one-step targets (``horizon=1``, 0.6's other defaults) are still below 50 %. (0.4's defaults were at 100 % there;
-without the policy-improvement term, 0.3's defaults, at 5,000 steps: `benchmarks/results/ablation_long_horizon/`.)
+where one-step targets (``horizon=1``, the other defaults unchanged) are still below 50 % (measured with 0.6 and 0.7).
+(0.4's defaults were at 100 % there; without the policy-improvement term, 0.3's defaults, at 5,000 steps:
+`benchmarks/results/ablation_long_horizon/`.)
 The slow tests run the benchmark protocol on more seeds.
 """
 
