@@ -87,6 +87,8 @@ ALGORITHMS = {
     # The reward a practitioner writes: r = 10 w - d / n per step
     "ddpg_goal": Algorithm("DDPG (hand-shaped r = 10 w - d/n)", "ddpg", "ddpg_goal.yml"),
     "ddpg_goal_w3": Algorithm("DDPG (hand-shaped r = 3 w - d/n)", "ddpg", "ddpg_goal_w3.yml"),
+    # The same reward for SAC, the other baseline a practitioner would start from
+    "sac_goal": Algorithm("SAC (hand-shaped r = 10 w - d/n)", "sac", "sac_goal.yml"),
     # Potential-based shaping with the geodesic distance to the goal (Ng et al., 1999): a design that keeps the optimum
     "ddpg_potential": Algorithm("DDPG (potential-based shaping)", "ddpg", "ddpg_potential.yml"),
     "td3": Algorithm("TD3 (r = w)", "td3", "td3.yml"),
@@ -142,9 +144,10 @@ class Suite:
 SUITES = {
     # A few minutes on 2 cores: RFPG takes about 7 ms per step, DDPG about 3 ms
     "quick": Suite(("rfpg", "ddpg", "ddpg_goal"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
-    # Both lakes, paper protocol: RFPG against the baseline to beat, DDPG with a practitioner's hand-shaped reward
+    # Both lakes, paper protocol: RFPG against the baselines to beat, DDPG and SAC with a practitioner's hand-shaped
+    # reward
     "horizon": Suite(
-        ("rfpg", "ddpg_goal"),
+        ("rfpg", "ddpg_goal", "sac_goal"),
         (LAKE4, LAKE8),
         (0, 1, 2, 3, 4),
         {LAKE4: 20_000, LAKE8: 40_000},
