@@ -90,9 +90,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "no_residual_noise": pinned(V06, residual_noise=False),
     "no_outcome_bound": pinned(V06, outcome_bound=False),
     "no_fourier": pinned(V06, policy_kwargs={"features_extractor_class": "BoxNormalizeExtractor"}),
-    # Version 0.7's defaults, and all random until the first w != 0 left out (= v0.6)
+    # Version 0.7's defaults (v0.6 is them with all random until the first w != 0 left out)
     "v0.7": {},
-    "no_explore_until_outcome": {"explore_until_outcome": False},
 }
 
 
