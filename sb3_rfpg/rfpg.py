@@ -341,7 +341,7 @@ class RFPG(OffPolicyAlgorithm):
         dones: np.ndarray,
         infos: list[dict[str, Any]],
     ) -> None:
-        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[arg-type]
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
         if not self._outcome_known:
             self._outcome_known = bool((read_state_quantities(infos) != 0).any())
 
