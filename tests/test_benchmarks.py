@@ -214,6 +214,13 @@ def test_speed(tmp_path):
         assert f"| {name} |" in table
 
 
+def test_suite_algos_must_be_in_the_suite(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        suite.main(["--suite", "smoke", "--algos", "crossq", "--output", str(tmp_path)])
+    assert "suite 'smoke' has no algorithm crossq; it has rfpg, ddpg" in capsys.readouterr().err
+    assert not (tmp_path / "summary.md").exists()
+
+
 @pytest.mark.slow
 def test_suite_smoke(tmp_path, capsys):
     suite.main(["--suite", "smoke", "--jobs", "2", "--output", str(tmp_path), "--progress-interval", "2"])

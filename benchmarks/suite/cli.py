@@ -19,6 +19,7 @@ it, and redoes a run that was killed, lost with its Ray worker, or whose setting
     python -m benchmarks.suite --suite mountain_car --jobs 2 # RFPG's defaults on MountainCar
     python -m benchmarks.suite --suite quick --n-timesteps 2000 --output /tmp/quick   # a shorter try
     python -m benchmarks.suite --suite quick --report-only   # rewrite the report from the finished runs
+    python -m benchmarks.suite --suite baselines --algos crossq   # run one row of a suite; the report has them all
     python -m benchmarks.suite --suite paper --address HOST:PORT --output /shared/results   # on a Ray cluster
 """
 
@@ -49,16 +50,27 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=None, help="override the suite's seeds")
     parser.add_argument("--progress-interval", type=float, default=15.0, help="seconds between progress lines")
     parser.add_argument("--report-only", action="store_true", help="only rewrite the report from the finished runs")
+    parser.add_argument(
+        "--algos",
+        nargs="+",
+        default=None,
+        help="run only these algorithms of the suite (keys of benchmarks/suite/registry.py's ALGORITHMS); the report "
+        "still covers every run of the suite that has finished",
+    )
     args = parser.parse_args(argv)
 
     suite = SUITES[args.suite]
     output = (args.output or RESULTS / args.suite).resolve()
     output.mkdir(parents=True, exist_ok=True)
     runs = plan(suite, args.n_timesteps, tuple(args.seeds) if args.seeds else None)
+    unknown = sorted(set(args.algos or ()) - set(suite.algorithms))
+    if unknown:
+        parser.error(f"suite {args.suite!r} has no algorithm {', '.join(unknown)}; it has {', '.join(suite.algorithms)}")
+    selected = [run for run in runs if args.algos is None or run.key in args.algos]
     jobs = max(args.jobs or 1, 1)
     # The committed suites (the default output folders) share their identical runs
     others = [RESULTS / name for name in SUITES] if args.output is None else []
-    failed = [] if args.report_only else execute(runs, output, jobs, args.progress_interval, args.address, others)
+    failed = [] if args.report_only else execute(selected, output, jobs, args.progress_interval, args.address, others)
     command = " ".join(["python -m benchmarks.suite", *(sys.argv[1:] if argv is None else argv)])
     print(report(args.suite, suite, runs, output, jobs, command, args.address))
     print(f"Written to {output}")
