@@ -25,8 +25,10 @@ def pinned(base: dict[str, Any], **changes: Any) -> dict[str, Any]:
     return {**base, **changes, **({"policy_kwargs": policy_kwargs} if policy_kwargs else {})}
 
 
-# The defaults of version 0.6: epsilon-greedy from the first step, not all random until the first w != 0
-V06 = {"explore_until_outcome": False}
+# The defaults of version 0.7: a gradient step per env step, not one per two
+V07 = {"train_freq": 1}
+# The defaults of version 0.6: also epsilon-greedy from the first step, not all random until the first w != 0
+V06 = {**V07, "explore_until_outcome": False}
 # The defaults of versions 0.4 and 0.5 (gamma 0.95; the networks see the normalised observation, no Fourier features;
 # no outcome bound; P's mean next state, no residual noise): every row measured before 0.6 pins them. A features extractor is
 # named by its class in sb3_rfpg.policies
@@ -91,7 +93,9 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "no_outcome_bound": pinned(V06, outcome_bound=False),
     "no_fourier": pinned(V06, policy_kwargs={"features_extractor_class": "BoxNormalizeExtractor"}),
     # Version 0.7's defaults (v0.6 is them with all random until the first w != 0 left out)
-    "v0.7": {},
+    "v0.7": V07,
+    # Version 0.8's defaults (v0.7 is them with a gradient step per env step)
+    "v0.8": {},
 }
 
 

@@ -1,7 +1,8 @@
 """Time per env step and per gradient step of RFPG against stock DDPG, TD3 and SAC, all in one process.
 
 Every algorithm gets the same networks (``net_arch=[64, 64]``) and batch size (256), and its own defaults otherwise
-(``train_freq=1`` and ``gradient_steps=1``: one gradient step per env step, unless a row says otherwise), on the 4x4
+(``gradient_steps=1`` and ``train_freq=1``, one gradient step per env step, for SB3's algorithms; ``train_freq=2``, one
+per two env steps, for RFPG; unless a row says otherwise), on the 4x4
 lake from random starts, with one torch thread. After a warm-up of random steps that fills the replay buffer
 (``learning_starts``), each round times, for every algorithm in turn:
 
@@ -36,14 +37,14 @@ NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
-    # Version 0.6's defaults, one by one: the residual noise, the outcome bound, the Fourier features; and one gradient
-    # step per two env steps (an option)
+    # Version 0.7's defaults: one gradient step per env step
+    "RFPG 0.7 (train_freq=1)": (RFPG, {"train_freq": 1}),
+    # The defaults that 0.6 added, each left out: the residual noise, the outcome bound, the Fourier features
     "RFPG (residual_noise=False)": (RFPG, {"residual_noise": False}),
     "RFPG (outcome_bound=False)": (RFPG, {"outcome_bound": False}),
     "RFPG (BoxNormalizeExtractor)": (RFPG, {"policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor}}),
     # Versions 0.4 and 0.5 had the same defaults (ablation.py's v0.4 row)
     "RFPG 0.5": (RFPG, variant_kwargs("v0.4")),
-    "RFPG (train_freq=2)": (RFPG, {"train_freq": 2}),
     # RFPG's defaults, one by one: the imagined horizon, the target replay, the actor and the targets updated at every
     # step, and the for-loop Adam
     **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
@@ -152,13 +153,13 @@ def main(argv: list[str] | None = None) -> None:
         f"Written by `python -m benchmarks.speed --rounds {args.rounds} --env-steps {args.env_steps} "
         f"--gradient-steps {args.gradient_steps}{algos}`, all in one process, one torch thread, {args.env} from random "
         "starts, "
-        f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, `train_freq=1` and `gradient_steps=1` (each algorithm's "
-        f"default) unless a row says otherwise, after {args.warmup} random warm-up steps. "
+        f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, `gradient_steps=1` and each algorithm's default `train_freq` "
+        f"(1 for SB3's, 2 for RFPG's) unless a row says otherwise, after {args.warmup} random warm-up steps. "
         f"Median over {args.rounds} interleaved rounds; {os.cpu_count()} CPU cores "
         f"({platform.machine()}), load average {load_before:.1f} before and {load_after:.1f} after; torch {th.__version__}.",
         "",
-        "An env step is one step of `learn()`: an action, the env step and its share of the gradient steps (one, a "
-        "half with `train_freq=2`). A gradient step is one "
+        "An env step is one step of `learn()`: an action, the env step and its share of the gradient steps (one with "
+        "`train_freq=1`, a half with `train_freq=2`). A gradient step is one "
         "step of `train()` alone (TD3 and RFPG update their actor every second one, as their `policy_delay=2` says). "
         "The ratios are RFPG's time over the other algorithm's: 2.0 means RFPG takes twice as long.",
         "",

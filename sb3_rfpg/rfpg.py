@@ -106,8 +106,9 @@ class RFPG(OffPolicyAlgorithm):
     :param gamma: the discount ("attenuation coefficient") of eq. 5; 0.99, so that a goal 70 steps away is still
         worth about half its w (docs/algorithm.md, "Version 0.6")
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
-        like ``(5, "step")`` or ``(2, "episode")``. 2 halves the time per env step, at a cost in learning on the
-        longest lakes (docs/algorithm.md, "Version 0.5")
+        like ``(5, "step")`` or ``(2, "episode")``. The default 2 (one gradient step per two env steps) takes about
+        half the time per env step of 1 and learns every benchmark task as well (docs/algorithm.md, "Version 0.8");
+        1 gets there in fewer env steps
     :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
         Set to ``-1`` means to do as many gradient steps as steps done in the environment during the rollout.
     :param exploration_rate: epsilon of the epsilon-greedy exploration (Algorithm 1, line 6): the probability of
@@ -194,7 +195,7 @@ class RFPG(OffPolicyAlgorithm):
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.99,
-        train_freq: int | tuple[int, str] = 1,
+        train_freq: int | tuple[int, str] = 2,
         gradient_steps: int = 1,
         exploration_rate: float | Schedule = 0.1,
         action_noise: ActionNoise | None = None,

@@ -2,8 +2,10 @@
 
 ``test_learns_the_lake`` is CI-sized (7,500 steps on the 4x4 lake): it fails if learning is broken.
 ``test_learns_the_long_lake`` is the long-horizon check: on the 8x8 lake the start is about 50 steps from the goal,
-and with the defaults (imagined value targets over ``horizon=5`` steps) seed 4 is at 80 % or more after 10,000 steps,
-where one-step targets (``horizon=1``, the other defaults unchanged) are still below 50 % (measured with 0.6 and 0.7).
+and with the defaults (imagined value targets over ``horizon=5`` steps) seed 4 is at 80 % or more after 14,000 steps,
+where one-step targets (``horizon=1``, the other defaults unchanged) are still below 50 % (measured with 0.8: 0 % at
+10,000 steps and 100 % from 12,000 to 16,000, against 0 % throughout for ``horizon=1``; 0.6 and 0.7, with a gradient
+step per env step, were there by 10,000).
 (0.4's defaults were at 100 % there; without the policy-improvement term, 0.3's defaults, at 5,000 steps:
 `benchmarks/results/ablation_long_horizon/`.)
 The slow tests run the benchmark protocol on more seeds.
@@ -46,12 +48,12 @@ def test_broken_value_propagation_does_not_learn():
 
 
 def test_learns_the_long_lake():
-    assert success_rate(train(seed=4, n_steps=10_000, env_id=LAKE8), env_id=LAKE8) >= 0.8
+    assert success_rate(train(seed=4, n_steps=14_000, env_id=LAKE8), env_id=LAKE8) >= 0.8
 
 
 def test_one_step_targets_are_too_slow_for_the_long_lake():
     # The check above can fail: with one-step value targets the goal's value has not reached the start by then
-    assert success_rate(train(seed=4, n_steps=10_000, env_id=LAKE8, horizon=1), env_id=LAKE8) < 0.5
+    assert success_rate(train(seed=4, n_steps=14_000, env_id=LAKE8, horizon=1), env_id=LAKE8) < 0.5
 
 
 @pytest.mark.slow

@@ -815,8 +815,8 @@ NOT_FORWARDED = {
     "n_steps",
     "monitor_wrapper",
 }
-# Defaults RFPG changes on purpose (train_freq=1 means the parent's (1, "step"))
-DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "train_freq": 1}
+# Defaults RFPG changes on purpose (the parent's train_freq is (1, "step"))
+DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "train_freq": 2}
 
 
 def test_signature_forwards_parent_arguments():
@@ -1169,3 +1169,14 @@ def test_model_of_an_older_version_goes_on_learning_as_it_did(tmp_path):
     # A model saved with the settings keeps them, and load's keyword arguments still come first
     assert RFPG.load(tmp_path / "v0.6").residual_noise is True
     assert RFPG.load(tmp_path / "v0.4", residual_noise=True).residual_noise is True
+
+
+def test_model_of_0_7_keeps_a_gradient_step_per_env_step(tmp_path):
+    # 0.8's default is one gradient step per two env steps; a model trained with 0.7's one per step (saved with it,
+    # as every model saves its train_freq) goes on with one per step
+    assert make_model().train_freq == TrainFreq(2, TrainFrequencyUnit.STEP)
+    make_model(train_freq=1, seed=0).save(tmp_path / "v0.7")
+    loaded = RFPG.load(tmp_path / "v0.7", env=gym.make(ENV_ID))
+    assert loaded.train_freq == TrainFreq(1, TrainFrequencyUnit.STEP)
+    loaded.learn(TINY["learning_starts"] + 10)
+    assert loaded._n_updates == 10
