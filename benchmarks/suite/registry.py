@@ -142,7 +142,7 @@ class Suite:
 
 
 SUITES = {
-    # A few minutes on 2 cores: RFPG takes about 7 ms per step, DDPG about 3 ms
+    # A few minutes on 2 cores: RFPG takes about 4 ms per step, DDPG about 3 ms
     "quick": Suite(("rfpg", "ddpg", "ddpg_goal"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
     # Both lakes, paper protocol: RFPG against the baselines to beat, DDPG and SAC with a practitioner's hand-shaped
     # reward
