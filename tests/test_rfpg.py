@@ -135,7 +135,8 @@ def test_run(value_target, n_action_samples):
     model = make_model(value_target=value_target, n_action_samples=n_action_samples, target_policy_noise=0.1, seed=0)
     model.learn(250)
     assert model.num_timesteps == 250
-    assert model._n_updates == 150
+    # One gradient step per two env steps (train_freq=2) after the 100 warm-up steps
+    assert model._n_updates == 75
     for name in NETWORKS:
         assert all(th.isfinite(param).all() for param in getattr(model, name).parameters()), name
 
@@ -429,7 +430,7 @@ def test_resume_learning_continues_num_timesteps():
     n_updates = model._n_updates
     model.learn(100, reset_num_timesteps=False)
     assert model.num_timesteps == 300
-    assert model._n_updates == n_updates + 100
+    assert model._n_updates == n_updates + 50  # train_freq=2
     model.learn(100)
     assert model.num_timesteps == 100
 
