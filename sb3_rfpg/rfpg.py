@@ -107,7 +107,7 @@ class RFPG(OffPolicyAlgorithm):
         worth about half its w (docs/algorithm.md, "Version 0.6")
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
         like ``(5, "step")`` or ``(2, "episode")``. The default 2 (one gradient step per two env steps) takes about
-        half the time per env step of 1 and learns every benchmark task as well (docs/algorithm.md, "Version 0.8");
+        half the time per env step of 1 and ends every benchmark task as well (docs/algorithm.md, "Version 0.8");
         1 gets there in fewer env steps
     :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
         Set to ``-1`` means to do as many gradient steps as steps done in the environment during the rollout.

@@ -60,12 +60,12 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
 
     suite = SUITES[args.suite]
-    output = (args.output or RESULTS / args.suite).resolve()
-    output.mkdir(parents=True, exist_ok=True)
-    runs = plan(suite, args.n_timesteps, tuple(args.seeds) if args.seeds else None)
     unknown = sorted(set(args.algos or ()) - set(suite.algorithms))
     if unknown:
         parser.error(f"suite {args.suite!r} has no algorithm {', '.join(unknown)}; it has {', '.join(suite.algorithms)}")
+    output = (args.output or RESULTS / args.suite).resolve()
+    output.mkdir(parents=True, exist_ok=True)
+    runs = plan(suite, args.n_timesteps, tuple(args.seeds) if args.seeds else None)
     selected = [run for run in runs if args.algos is None or run.key in args.algos]
     jobs = max(args.jobs or 1, 1)
     # The committed suites (the default output folders) share their identical runs
