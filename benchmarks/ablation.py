@@ -35,7 +35,6 @@ V06 = {**V07, "explore_until_outcome": False}
 V04 = {
     **V06,
     "gamma": 0.95,
-    "train_freq": 1,
     "outcome_bound": False,
     "residual_noise": False,
     "policy_kwargs": {"features_extractor_class": "BoxNormalizeExtractor"},
