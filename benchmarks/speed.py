@@ -163,6 +163,8 @@ def main(argv: list[str] | None = None) -> None:
     timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup, args.algos)
     load_after = os.getloadavg()[0]
     algos = "" if args.algos == list(ALGOS) else " --algos " + " ".join(f"'{name}'" for name in args.algos)
+    if args.output != parser.get_default("output"):
+        algos += f" --output {args.output}"
     lines = [
         "# Speed: RFPG against the baselines",
         "",

@@ -96,6 +96,22 @@ def test_every_suite_has_its_configs(name):
         assert ("--env-kwargs" in run.command(ROOT)) == (run.env_id in suite.TASKS)
 
 
+def test_baselines_suite_is_its_pieces():
+    # Each piece is a working session's run; the union's report has every row, on one protocol, against RFPG
+    union = suite.SUITES["baselines"]
+    pieces = [suite.SUITES[name] for name in suite.BASELINE_PIECES]
+    assert set(union.algorithms) == {key for piece in pieces for key in piece.algorithms}
+    assert len(union.algorithms) == len(set(union.algorithms))
+    runs = suite.plan(union)
+    assert sorted(runs, key=str) == sorted({str(run): run for piece in pieces for run in suite.plan(piece)}.values(), key=str)
+    # A piece's runs are the union's (so its records stand for them), RFPG's in every piece
+    for piece in pieces:
+        assert piece.algorithms[0] == "rfpg"
+        assert replace(piece, algorithms=union.algorithms) == union
+    # The hand-shaped rows are the horizon suite's runs, shared
+    assert all(run in runs for run in suite.plan(suite.SUITES["horizon"]))
+
+
 def test_rfpg_sampler():
     register_rfpg()
     trial = optuna.trial.FixedTrial(
@@ -220,6 +236,8 @@ def test_speed(tmp_path):
     output = tmp_path / "speed.md"
     speed.main(["--rounds", "1", "--env-steps", "10", "--gradient-steps", "10", "--warmup", "300", "--output", str(output)])
     table = output.read_text()
+    # The header gives the command that wrote the table, its output file included
+    assert f"--output {output}`" in table.splitlines()[2]
     for name in ("RFPG", "DDPG", "TD3", "SAC", "TQC", "CrossQ", "SAC + HER", "TQC + HER"):
         assert f"| {name} |" in table
 

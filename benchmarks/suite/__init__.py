@@ -16,6 +16,7 @@ from benchmarks.suite.cli import main
 from benchmarks.suite.plots import plot_learning_curves, plot_value_maps, plot_value_maps_per_seed, value_and_prediction_error
 from benchmarks.suite.registry import (
     ALGORITHMS,
+    BASELINE_PIECES,
     CARTPOLE,
     GOAL_LAKES,
     LAKE4,
@@ -48,6 +49,7 @@ from benchmarks.suite.statistics import iqm_with_ci
 
 __all__ = [
     "ALGORITHMS",
+    "BASELINE_PIECES",
     "CARTPOLE",
     "GOAL_LAKES",
     "LAKE4",

@@ -21,6 +21,8 @@ and ``runs/`` (the zoo's log folders, not committed)::
     python -m benchmarks.suite --suite mountain_car --jobs 2 # RFPG's defaults on MountainCar
     python -m benchmarks.suite --suite quick --n-timesteps 2000 --output /tmp/quick   # a shorter try
     python -m benchmarks.suite --suite quick --report-only   # rewrite the report from the finished runs
+    python -m benchmarks.suite --suite baselines_her --jobs 2 # a piece of the baselines suite (BASELINE_PIECES)
+    python -m benchmarks.suite --suite baselines --report-only   # every baseline's row, from the pieces' runs
     python -m benchmarks.suite --suite baselines --algos crossq   # run one row of a suite; the report has them all
     python -m benchmarks.suite --suite paper --address HOST:PORT --output /shared/results   # on a Ray cluster
 """
@@ -33,7 +35,7 @@ from pathlib import Path
 from benchmarks.suite.registry import RESULTS, SUITES
 from benchmarks.suite.report import report
 from benchmarks.suite.results import recorded
-from benchmarks.suite.runner import execute, plan
+from benchmarks.suite.runner import copy_finished, execute, is_done, plan
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -78,6 +80,11 @@ def main(argv: list[str] | None = None) -> None:
     if from_records:
         print(f"{len(from_records)} runs of the suite done before: their records stand for them (evaluations/)", flush=True)
     todo = [run for run in selected if run not in from_records]
+    if args.report_only:
+        # The report covers the runs that other suites have finished too: copied, as a run of the suite copies them
+        copied = [run for run in runs if not is_done(run, output) and copy_finished(run, output, others)]
+        if copied:
+            print(f"{len(copied)} runs finished by other suites: copied from their identical runs", flush=True)
     failed = [] if args.report_only else execute(todo, output, jobs, args.progress_interval, args.address, others)
     command = " ".join(["python -m benchmarks.suite", *(sys.argv[1:] if argv is None else argv)])
     print(report(args.suite, suite, runs, output, jobs, command, args.address))

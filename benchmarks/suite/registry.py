@@ -166,6 +166,34 @@ def reward_designs_suite(learner: str) -> Suite:
     return Suite(algorithms, (LAKE4,), (0, 1, 2), {LAKE4: 20_000}, n_evaluations=10, eval_episodes=50, reward_designs=True)
 
 
+# The baselines a user would really pick (issue 10), on the paper's protocol against RFPG, in pieces that each take
+# 70-90 minutes on 2 cores from nothing (RFPG's runs, shared by all, included; a TQC env step costs about four RFPG
+# steps): a reward that keeps the optimum and the hand-shaped DDPG and SAC (whose runs are the horizon suite's: identical
+# settings, shared) and CrossQ on the sparse reward; TQC on the sparse reward; hindsight experience replay on the
+# goal-conditioned lakes, with episodes that end at the goal (as the lake's) and that go on there (as
+# Gymnasium-Robotics'), TQC + HER apart
+BASELINE_PIECES = {
+    "baselines_no_her": ("ddpg_goal", "sac_goal", "ddpg_potential", "crossq"),
+    "baselines_tqc": ("tqc",),
+    "baselines_her": ("sac_her", "ddpg_her", "td3_her"),
+    "baselines_tqc_her": ("tqc_her",),
+    "baselines_her_continuing": ("sac_her_continuing", "ddpg_her_continuing", "td3_her_continuing"),
+    "baselines_tqc_her_continuing": ("tqc_her_continuing",),
+}
+
+
+def baselines_suite(algorithms: tuple[str, ...]) -> Suite:
+    """RFPG against ``algorithms`` on both lakes, with the horizon suite's protocol (5 seeds, 20k and 40k steps)."""
+    return Suite(
+        ("rfpg", *algorithms),
+        (LAKE4, LAKE8),
+        (0, 1, 2, 3, 4),
+        {LAKE4: 20_000, LAKE8: 40_000},
+        n_evaluations=20,
+        eval_episodes=50,
+    )
+
+
 SUITES = {
     # A few minutes on 2 cores: RFPG takes about 4 ms per step, DDPG about 3 ms
     "quick": Suite(("rfpg", "ddpg", "ddpg_goal"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
@@ -219,33 +247,10 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=50,
     ),
-    # The baselines a user would really pick (issue 10), on the paper's protocol: a reward that keeps the optimum,
-    # hindsight experience replay on the goal-conditioned lakes (with episodes that end at the goal, as the lake's, and
-    # that go on there, as Gymnasium-Robotics'), sb3-contrib's TQC and CrossQ on the sparse reward; against RFPG and the
-    # hand-shaped DDPG and SAC, whose runs are the horizon suite's (identical settings: shared)
-    "baselines": Suite(
-        (
-            "rfpg",
-            "ddpg_goal",
-            "sac_goal",
-            "ddpg_potential",
-            "sac_her",
-            "tqc_her",
-            "ddpg_her",
-            "td3_her",
-            "tqc",
-            "crossq",
-            "sac_her_continuing",
-            "ddpg_her_continuing",
-            "td3_her_continuing",
-            "tqc_her_continuing",
-        ),
-        (LAKE4, LAKE8),
-        (0, 1, 2, 3, 4),
-        {LAKE4: 20_000, LAKE8: 40_000},
-        n_evaluations=20,
-        eval_episodes=50,
-    ),
+    # The baselines a user would really pick (issue 10): the union of BASELINE_PIECES, about 6.5 hours on 2 cores; its
+    # report has every row against RFPG (each piece's runs are shared: run the pieces one by one, then this one's report)
+    "baselines": baselines_suite(tuple(key for piece in BASELINE_PIECES.values() for key in piece)),
+    **{name: baselines_suite(algorithms) for name, algorithms in BASELINE_PIECES.items()},
     # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
     "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
