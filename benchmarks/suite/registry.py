@@ -167,7 +167,7 @@ def reward_designs_suite(learner: str) -> Suite:
 
 
 # The baselines a user would really pick (issue 10), on the paper's protocol against RFPG, in pieces that each take
-# 70-90 minutes on 2 cores from nothing (RFPG's runs, shared by all, included; a TQC env step costs about four RFPG
+# 70-75 minutes on 2 cores from nothing (RFPG's runs, shared by all, included; a TQC env step costs about four RFPG
 # steps): a reward that keeps the optimum and the hand-shaped DDPG and SAC (whose runs are the horizon suite's: identical
 # settings, shared) and CrossQ on the sparse reward; TQC on the sparse reward; hindsight experience replay on the
 # goal-conditioned lakes, with episodes that end at the goal (as the lake's) and that go on there (as
@@ -247,7 +247,7 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=50,
     ),
-    # The baselines a user would really pick (issue 10): the union of BASELINE_PIECES, about 6.5 hours on 2 cores; its
+    # The baselines a user would really pick (issue 10): the union of BASELINE_PIECES, about 6 hours on 2 cores; its
     # report has every row against RFPG (each piece's runs are shared: run the pieces one by one, then this one's report)
     "baselines": baselines_suite(tuple(key for piece in BASELINE_PIECES.values() for key in piece)),
     **{name: baselines_suite(algorithms) for name, algorithms in BASELINE_PIECES.items()},
