@@ -182,8 +182,8 @@ BASELINE_PIECES = {
 }
 
 
-def baselines_suite(algorithms: tuple[str, ...]) -> Suite:
-    """RFPG against ``algorithms`` on both lakes, with the horizon suite's protocol (5 seeds, 20k and 40k steps)."""
+def both_lakes_suite(algorithms: tuple[str, ...]) -> Suite:
+    """RFPG against ``algorithms`` on both lakes, the paper's protocol: 5 seeds, 20k and 40k steps, 20 evaluations."""
     return Suite(
         ("rfpg", *algorithms),
         (LAKE4, LAKE8),
@@ -199,22 +199,8 @@ SUITES = {
     "quick": Suite(("rfpg", "ddpg", "ddpg_goal"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
     # Both lakes, paper protocol: RFPG against the baselines to beat, DDPG and SAC with a practitioner's hand-shaped
     # reward
-    "horizon": Suite(
-        ("rfpg", "ddpg_goal", "sac_goal"),
-        (LAKE4, LAKE8),
-        (0, 1, 2, 3, 4),
-        {LAKE4: 20_000, LAKE8: 40_000},
-        n_evaluations=20,
-        eval_episodes=50,
-    ),
-    "paper": Suite(
-        ("rfpg", "ddpg", "ddpg_shaped", "td3", "sac"),
-        (LAKE4, LAKE8),
-        (0, 1, 2, 3, 4),
-        {LAKE4: 20_000, LAKE8: 40_000},
-        n_evaluations=20,
-        eval_episodes=50,
-    ),
+    "horizon": both_lakes_suite(("ddpg_goal", "sac_goal")),
+    "paper": both_lakes_suite(("ddpg", "ddpg_shaped", "td3", "sac")),
     # Claim (2) of §3.2: RFPG, which has no reward, against DDPG under seven reward designs (the report's "Sensitivity
     # to the reward design" gives each design's success, the best, the worst and the spread)
     "rewards": reward_designs_suite("ddpg"),
@@ -249,8 +235,8 @@ SUITES = {
     ),
     # The baselines a user would really pick (issue 10): the union of BASELINE_PIECES, about 6 hours on 2 cores; its
     # report has every row against RFPG (each piece's runs are shared: run the pieces one by one, then this one's report)
-    "baselines": baselines_suite(tuple(key for piece in BASELINE_PIECES.values() for key in piece)),
-    **{name: baselines_suite(algorithms) for name, algorithms in BASELINE_PIECES.items()},
+    "baselines": both_lakes_suite(tuple(key for piece in BASELINE_PIECES.values() for key in piece)),
+    **{name: both_lakes_suite(algorithms) for name, algorithms in BASELINE_PIECES.items()},
     # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
     "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
