@@ -1,0 +1,51 @@
+import inspect
+
+import pytest
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+from sb3_rfpg import RFPG, RFPGPolicy
+from sb3_rfpg.rfpg import VALUE_TARGETS
+
+# Set by RFPG itself, not forwarded
+NOT_FORWARDED = {
+    "self",
+    "sde_support",
+    "supported_action_spaces",
+    "support_multi_env",
+    "use_sde",
+    "sde_sample_freq",
+    "use_sde_at_warmup",
+    "n_steps",
+    "monitor_wrapper",
+}
+# Defaults RFPG changes on purpose (the parent's train_freq is (1, "step"))
+DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "train_freq": 2}
+
+
+def test_signature_forwards_parent_arguments():
+    parent = inspect.signature(OffPolicyAlgorithm.__init__).parameters
+    ours = inspect.signature(RFPG.__init__).parameters
+    assert set(DIFFERENT_DEFAULTS) <= set(parent)
+    for name, param in parent.items():
+        if name in NOT_FORWARDED:
+            continue
+        assert name in ours, f"RFPG.__init__ drops the parent argument {name!r}"
+        expected = DIFFERENT_DEFAULTS.get(name, param.default)
+        assert ours[name].default == expected, f"{name}: default {ours[name].default!r}, expected {expected!r}"
+        if name in DIFFERENT_DEFAULTS:
+            assert param.default != expected, f"{name} no longer differs from the parent: remove it from DIFFERENT_DEFAULTS"
+
+
+@pytest.mark.parametrize("value_target", VALUE_TARGETS)
+def test_docstring_documents_every_value_target(value_target):
+    documentation = RFPG.__doc__.split(":param value_target:")[1].split(":param")[0]
+    assert f'``"{value_target}"``' in documentation
+
+
+def test_docstring_documents_every_argument():
+    for name in inspect.signature(RFPG.__init__).parameters:
+        if name != "self":
+            assert f":param {name}:" in RFPG.__doc__, name
+    for name in inspect.signature(RFPGPolicy.__init__).parameters:
+        if name != "self":
+            assert f":param {name}:" in RFPGPolicy.__doc__, name

@@ -1,0 +1,168 @@
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from helpers import ENV_ID, NETWORKS, make_model
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecNormalize
+from torch import nn
+from torch.nn.utils import parameters_to_vector
+
+from sb3_rfpg import RFPG
+from sb3_rfpg.policies import BoxNormalizeExtractor, EnsembleLinear, FourierFeaturesExtractor
+
+
+def layer_sizes(network: nn.Module) -> list[int]:
+    """Output sizes of the linear layers; each value network of an ensemble counts once per member."""
+    sizes: list[list[int]] = [[]]
+    for module in network.modules():
+        if isinstance(module, nn.Linear):
+            sizes[0].append(module.out_features)
+        elif isinstance(module, EnsembleLinear):
+            n_members, _, out_features = module.weight.shape
+            sizes += [[] for _ in range(n_members + 1 - len(sizes))]
+            for member in range(n_members):
+                sizes[member + 1].append(out_features)
+    return [size for member_sizes in sizes for size in member_sizes]
+
+
+def test_net_arch_list():
+    model = make_model(policy_kwargs=dict(net_arch=[16, 8]))
+    # Hidden layers, then the output: an action (2), one value per head, a predicted observation (2)
+    assert layer_sizes(model.actor) == layer_sizes(model.actor_target) == [16, 8, 2]
+    assert layer_sizes(model.value_net) == layer_sizes(model.value_net_target) == [16, 8, 1, 16, 8, 1]
+    # P: the predicted change of the observation (2), then the end-of-episode model Ŵ (1 logit)
+    assert layer_sizes(model.predictor) == [16, 8, 2, 16, 8, 1]
+
+
+def test_net_arch_dict():
+    model = make_model(policy_kwargs=dict(net_arch=dict(pi=[8], vf=[12, 12], pn=[20, 20, 20]), n_values=3))
+    assert layer_sizes(model.actor) == layer_sizes(model.actor_target) == [8, 2]
+    assert layer_sizes(model.value_net) == layer_sizes(model.value_net_target) == [12, 12, 1] * 3
+    assert layer_sizes(model.predictor) == [20, 20, 20, 2, 20, 20, 20, 1]
+    model.learn(150)
+
+
+def test_net_arch_unknown_key():
+    with pytest.raises(ValueError, match=r"Unknown net_arch keys \['qf'\]"):
+        make_model(policy_kwargs=dict(net_arch=dict(pi=[8], qf=[8])))
+
+
+@pytest.mark.parametrize("vec_normalize", [False, True])
+def test_perfect_predictor_reproduces_next_observation(vec_normalize):
+    # eq. 7 regresses P(s, a) onto s': a prediction network whose delta is the label must give back s'
+    env = make_vec_env(ENV_ID, n_envs=1, seed=0, env_kwargs=dict(start="random"))
+    if vec_normalize:
+        env = VecNormalize(env, norm_obs=True, norm_reward=False)
+    model = make_model(env, seed=0, learning_starts=300)
+    model.learn(300)
+    data = model.replay_buffer.sample(256, env=model.get_vec_normalize_env())
+    predictor = model.predictor
+    predictor.predict_delta = lambda obs, actions: predictor.delta_target(obs, data.next_observations)
+    with th.no_grad():
+        predicted = predictor(data.observations, data.actions)
+    th.testing.assert_close(predicted, data.next_observations)
+
+
+def test_fused_adam_by_default(tmp_path):
+    model = make_model(seed=0)
+    optimizers = [model.actor.optimizer, model.value_net.optimizer, model.predictor.optimizer]
+    assert all(isinstance(optimizer, th.optim.Adam) and optimizer.defaults["fused"] for optimizer in optimizers)
+    model.learn(100)
+    model.save(tmp_path / "rfpg.zip")
+    assert RFPG.load(tmp_path / "rfpg.zip").value_net.optimizer.param_groups[0]["fused"]
+    # The user's optimizer_kwargs are used as given, and another optimizer gets no Adam-only argument
+    model = make_model(seed=0, policy_kwargs=dict(optimizer_kwargs=dict(eps=1e-5)))
+    assert not model.actor.optimizer.defaults["fused"] and model.actor.optimizer.defaults["eps"] == 1e-5
+    model = make_model(seed=0, policy_kwargs=dict(optimizer_class=th.optim.SGD))
+    assert "fused" not in model.policy.optimizer_kwargs
+
+
+@pytest.mark.parametrize("policy_delay", [1, 2, 3])
+def test_policy_delay(policy_delay):
+    # P and G learn at every gradient step; A, A-target and G-target at every policy_delay-th one (Algorithm 1: 1)
+    model = make_model(seed=0, policy_delay=policy_delay)
+    model.learn(150)  # 100 random steps, then 50 gradient steps
+
+    def parameters() -> dict[str, th.Tensor]:
+        return {name: parameters_to_vector(getattr(model, name).parameters()).detach().clone() for name in NETWORKS}
+
+    for _ in range(2 * policy_delay):
+        before = parameters()
+        model.train(gradient_steps=1, batch_size=32)
+        after = parameters()
+        changed = {name: not th.equal(before[name], after[name]) for name in NETWORKS}
+        policy_step = model._n_updates % policy_delay == 0
+        assert changed == {
+            "actor": policy_step,
+            "actor_target": policy_step,
+            "value_net": True,
+            "value_net_target": policy_step,
+            "predictor": True,
+        }
+
+
+def test_policy_kwargs_of_the_caller_are_left_as_they_are():
+    # Under VecNormalize the networks get the normalised bounds, on a copy of the caller's dict
+    policy_kwargs = dict(net_arch=[8])
+    env = VecNormalize(make_vec_env(ENV_ID, n_envs=1, seed=0), norm_obs=True, norm_reward=False)
+    model = RFPG("MlpPolicy", env, policy_kwargs=policy_kwargs, learning_starts=10)
+    assert model.policy_kwargs["observation_bounds"] == (-env.clip_obs, env.clip_obs)
+    assert policy_kwargs == dict(net_arch=[8])
+
+
+def test_unbounded_observation_space_builds_without_warnings():
+    # A MuJoCo-like Box: infinite bounds (left as they are by the networks' normalisation) next to finite ones
+    class Unbounded(gym.ObservationWrapper):
+        def __init__(self, env):
+            super().__init__(env)
+            low, high = np.array([-np.inf, 0.0], dtype=np.float32), np.array([np.inf, 4.0], dtype=np.float32)
+            self.observation_space = spaces.Box(low, high, dtype=np.float32)
+
+        def observation(self, observation):
+            return observation
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        kwargs = dict(features_extractor_class=BoxNormalizeExtractor)
+        model = make_model(Unbounded(gym.make(ENV_ID)), seed=0, policy_kwargs=kwargs)
+    extractor = model.actor.features_extractor
+    th.testing.assert_close(extractor.centre, th.tensor([0.0, 2.0]))
+    th.testing.assert_close(extractor.half_width, th.tensor([1.0, 2.0]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        # The default extractor: Fourier features
+        fourier = make_model(Unbounded(gym.make(ENV_ID)), seed=0).actor.features_extractor
+    assert isinstance(fourier, FourierFeaturesExtractor)
+    assert th.all(fourier.frequencies[0] == 0) and th.all(fourier.frequencies[1] > 0)  # no sines where unbounded
+
+
+def test_fourier_features_extractor(tmp_path):
+    space = spaces.Box(0.0, 4.0, shape=(2,), dtype=np.float32)
+    extractor = FourierFeaturesExtractor(space, n_frequencies=2)
+    assert extractor.features_dim == 2 * (1 + 2 * 2)
+    # (1, 3) in the lake's units is x = (-0.5, 0.5): then sin(pi x), sin(2 pi x) per coordinate, and the cosines
+    features = extractor(th.tensor([[1.0, 3.0]]))[0].numpy()
+    x = np.array([-0.5, 0.5])
+    angles = np.pi * np.stack([x, 2 * x], axis=1).ravel()
+    np.testing.assert_allclose(features, np.concatenate([x, np.sin(angles), np.cos(angles)]), atol=1e-6)
+    with pytest.raises(ValueError, match="n_frequencies"):
+        FourierFeaturesExtractor(space, n_frequencies=0)
+    # An unbounded coordinate gets no sines (sin 0, cos 0), a bounded one does
+    half_bounded = spaces.Box(np.array([0.0, -np.inf]), np.array([4.0, np.inf]), dtype=np.float32)
+    features = FourierFeaturesExtractor(half_bounded, n_frequencies=1)(th.tensor([[1.0, 5.0]]))[0].numpy()
+    np.testing.assert_allclose(features, [-0.5, 5.0, np.sin(-np.pi / 2), 0.0, np.cos(-np.pi / 2), 1.0], atol=1e-6)
+    # Every network of RFPG takes it, and the model learns, saves and loads with it
+    kwargs = dict(features_extractor_class=FourierFeaturesExtractor, features_extractor_kwargs=dict(n_frequencies=3))
+    model = make_model(policy_kwargs=dict(net_arch=[16, 16], **kwargs), seed=0)
+    model.learn(150)
+    assert model.value_net.features_extractor.features_dim == 14
+    model.save(tmp_path / "fourier")
+    loaded = RFPG.load(tmp_path / "fourier")
+    observations = np.random.default_rng(0).uniform(0, 4, size=(8, 2)).astype(np.float32)
+    np.testing.assert_array_equal(
+        loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
+    )
