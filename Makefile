@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 SUITE ?= quick
 JOBS ?= 2
 
-.PHONY: test test-all lint format type bench clean
+.PHONY: test test-all lint format type bench docs clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,14 @@ type: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(BIN)/python -m benchmarks.suite --suite $(SUITE) --jobs $(JOBS)
+
+# The docs extra on top of the dev and bench installation (autodoc imports the package and the environments)
+$(VENV)/.docs-installed: pyproject.toml | $(VENV)/.installed
+	$(BIN)/pip install -q -e ".[docs]"
+	touch $@
+
+docs: $(VENV)/.docs-installed
+	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .mypy_cache
