@@ -89,15 +89,6 @@ class StateQuantityReplayBuffer(ReplayBuffer):
         # The positions of each env's running segment, since its last special state
         self._segments: list[deque[int]] = [deque(maxlen=self.buffer_size) for _ in range(self.n_envs)]
 
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        # A buffer saved by sb3-rfpg 0.4 or older has no segment outcomes: none is known
-        if "steps_to_outcome" not in state:
-            shape = state["rewards"].shape
-            state["steps_to_outcome"] = np.full(shape, -1, dtype=np.int32)
-            state["outcomes"] = np.zeros(shape, dtype=np.float32)
-            state["_segments"] = [deque(maxlen=state["buffer_size"]) for _ in range(state["n_envs"])]
-        self.__dict__.update(state)
-
     def add(  # type: ignore[override]
         self,
         obs: np.ndarray,

@@ -10,6 +10,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.td3.policies import Actor
 from torch import nn
+from torch.nn import functional as F
 
 NET_ARCH_KEYS = ("pi", "vf", "pn")
 
@@ -226,6 +227,40 @@ class PredictionNet(BaseModel):
         """:return: the label of eq. 7 in the units of ``predict_delta``, shape (batch, obs_dim)"""
         return (th.flatten(next_obs, start_dim=1) - th.flatten(obs, start_dim=1)) / self.half_width
 
+    def loss(
+        self,
+        obs: th.Tensor,
+        actions: th.Tensor,
+        next_obs: th.Tensor,
+        special_labels: th.Tensor | None = None,
+        n_predicted: int | None = None,
+    ) -> tuple[th.Tensor, th.Tensor | None, th.Tensor]:
+        """
+        The losses of the world model on a batch of transitions.
+
+        eq. 7, (s' - P(s, a))^2, over the first ``n_predicted`` transitions, in normalised delta units; and, where
+        ``special_labels`` are given, Ŵ's binary cross-entropy on every transition. Special transitions are rare, so
+        the cross-entropy is balanced (``pos_weight``); a spurious end costs an imagined value target little.
+
+        :param special_labels: 1.0 where s' is special, 0.0 elsewhere, shape (batch, 1); None: Ŵ is not trained
+        :param n_predicted: number of leading transitions that eq. 7 is computed on (None: all)
+        :return: eq. 7's loss, Ŵ's loss (None without labels) and P's residuals s' - P(s, a) on those transitions
+            (detached, in normalised delta units), samples of the env's noise around the mean next state
+        """
+        n_predicted = len(obs) if n_predicted is None else n_predicted
+        special_loss = None
+        if special_labels is None:
+            predicted_delta = self.predict_delta(obs[:n_predicted], actions[:n_predicted])
+        else:
+            predicted_delta, special_logits = self.predict(obs, actions)
+            predicted_delta = predicted_delta[:n_predicted]
+            n_special = special_labels.sum()
+            pos_weight = (len(special_labels) - n_special) / n_special.clamp(min=1.0)
+            special_loss = F.binary_cross_entropy_with_logits(special_logits, special_labels, pos_weight=pos_weight)
+        delta_target = self.delta_target(obs[:n_predicted], next_obs[:n_predicted])
+        residuals = (delta_target - predicted_delta).detach()
+        return F.mse_loss(predicted_delta, delta_target), special_loss, residuals
+
     def predict_special_logit(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Ŵ(s, a): the logit of the probability that s' is special, shape (batch, 1)"""
         return self.special_net(self._inputs(obs, actions))
@@ -265,7 +300,9 @@ class RFPGPolicy(BasePolicy):
     :param net_arch: hidden layer sizes of every network (a list), or one list per network in a dict
         with the keys ``pi`` (action network A), ``vf`` (value network G) and ``pn`` (prediction network P)
     :param activation_fn: Activation function
-    :param features_extractor_class: Features extractor; the default maps Box bounds to [-1, 1]
+    :param features_extractor_class: Features extractor of every network; the default, ``FourierFeaturesExtractor``,
+        maps the observation to [-1, 1] with the space's bounds and adds its sines and cosines at 4 octaves, with which
+        G draws sharper value edges (docs/algorithm.md, "Defaults"); ``BoxNormalizeExtractor`` is the mapping alone
     :param features_extractor_kwargs: Keyword arguments to pass to the features extractor
     :param normalize_images: Whether to normalize images or not, dividing by 255.0 (True by default)
     :param optimizer_class: The optimizer to use, ``th.optim.Adam`` by default
@@ -289,7 +326,7 @@ class RFPGPolicy(BasePolicy):
         lr_schedule: Schedule,
         net_arch: list[int] | dict[str, list[int]] | None = None,
         activation_fn: type[nn.Module] = nn.ReLU,
-        features_extractor_class: type[BaseFeaturesExtractor] = BoxNormalizeExtractor,
+        features_extractor_class: type[BaseFeaturesExtractor] = FourierFeaturesExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,

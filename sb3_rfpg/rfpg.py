@@ -2,7 +2,7 @@ import io
 import json
 import pathlib
 import zipfile
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, NamedTuple, TypeVar
 
 import numpy as np
 import torch as th
@@ -20,7 +20,6 @@ from torch.nn import functional as F
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
 from sb3_rfpg.policies import (
     Actor,
-    FourierFeaturesExtractor,
     MlpPolicy,
     PredictionNet,
     RFPGPolicy,
@@ -30,9 +29,52 @@ from sb3_rfpg.policies import (
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
-VALUE_TARGETS = ("predicted", "best", "sampled")
-# Settings that a model saved before they existed goes on training with: what its version did
-SETTINGS_BEFORE = {"outcome_bound": False, "residual_noise": False, "explore_until_outcome": False}
+
+class TrainingBatch(NamedTuple):
+    """
+    The transitions of one gradient step: the ``n_sampled`` samples of Algorithm 1 line 8, followed by the extra
+    transitions into a target state (``target_batch_size``).
+    """
+
+    samples: StateQuantitySamples
+    n_sampled: int
+
+    @property
+    def sampled(self) -> StateQuantitySamples:
+        """The first ``n_sampled`` transitions: the states whose value targets (eq. 5) and actions (eq. 4) are learned."""
+        return StateQuantitySamples(*(tensor[: self.n_sampled] for tensor in self.samples))
+
+    @property
+    def special(self) -> th.Tensor:
+        """Next states whose value is their own w (eq. 6): terminal states and targets or failures, shape (n, 1)."""
+        return (self.samples.dones > 0) | (self.samples.state_quantities != 0)
+
+
+def imagined_value(values: th.Tensor, end_probabilities: th.Tensor, gamma: float) -> th.Tensor:
+    """
+    The value target of eq. 5 unrolled over an imagined rollout s_1 ... s_H of H steps, shape (batch, 1).
+
+    Step k+1 ends the imagined episode with probability q_k; an episode that ends at s_{k+1} is worth the value
+    there, G'(s_{k+1}) (which eq. 6 regresses to W(s_{k+1}) at a special state), and one that lasts H steps is worth
+    G'(s_H)::
+
+        V(s) = sum_{k < H-1} gamma^(k+1) * prod_{j<k} (1 - q_j) * q_k * G'(s_{k+1})
+               + gamma^H * prod_{j<H-1} (1 - q_j) * G'(s_H)
+
+    A spurious end (q_k > 0 at a general state) only shortens the horizon there: G'(s_{k+1}) is still a valid bootstrap.
+    With H = 1 this is gamma * G'(s_1), the one-step target of eq. 5.
+
+    :param values: G'(s_{k+1}) for k < H, shape (H, batch, 1)
+    :param end_probabilities: q_k for k < H - 1, shape (H - 1, batch, 1)
+    :param gamma: the discount of eq. 5
+    """
+    horizon = len(values)
+    # Probability that the imagined episode ends at step k+1: (1 - q_0) ... (1 - q_{k-1}) q_k, the last step gets the rest
+    continuing = th.cumprod(1.0 - end_probabilities, dim=0)
+    ones = th.ones_like(values[:1])
+    ends = th.cat([end_probabilities, ones]) * th.cat([ones, continuing])
+    discounts = gamma ** th.arange(1, horizon + 1, device=values.device, dtype=values.dtype)
+    return (discounts.reshape(-1, 1, 1) * ends * values).sum(dim=0)
 
 
 def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any] | None:
@@ -104,10 +146,10 @@ class RFPG(OffPolicyAlgorithm):
     :param batch_size: Minibatch size n of each gradient update (Algorithm 1, line 8)
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
     :param gamma: the discount ("attenuation coefficient") of eq. 5; 0.99, so that a goal 70 steps away is still
-        worth about half its w (docs/algorithm.md, "Version 0.6")
+        worth about half its w (docs/algorithm.md, "Defaults")
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
         like ``(5, "step")`` or ``(2, "episode")``. The default 2 (one gradient step per two env steps) takes about
-        half the time per env step of 1 and ends every benchmark task as well (docs/algorithm.md, "Version 0.8");
+        half the time per env step of 1 and ends every benchmark task as well (docs/algorithm.md, "Defaults");
         1 gets there in fewer env steps
     :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
         Set to ``-1`` means to do as many gradient steps as steps done in the environment during the rollout.
@@ -118,15 +160,11 @@ class RFPG(OffPolicyAlgorithm):
         a duration drawn from a zeta distribution (exponent 2) capped at this many steps, temporally-extended
         epsilon-greedy (Dabney et al., 2021); 1 is plain epsilon-greedy, a new random action at every step
     :param action_noise: optional action noise added to the action network's action (when it is taken)
-    :param value_target: the bootstrapped value target of a general state s (eq. 6): ``"predicted"`` uses
-        gamma * G-target(P(s, A-target(s))), the paper's reading; ``"best"`` the larger of that and
-        gamma * G-target(P(s, a)) for the best of ``n_action_samples`` random actions a (a value-iteration step);
-        ``"sampled"`` uses gamma * G-target(s') with the sampled next state s' (TD(0) on the behaviour data)
     :param target_policy_noise: Standard deviation of the Gaussian noise on A-target's action inside the
         value target (target policy smoothing, as in TD3); 0 disables it
     :param target_noise_clip: Limit for absolute value of the target policy smoothing noise
     :param n_action_samples: number of uniformly random actions compared with A(s) under G(P(s, .)) in the
-        policy-improvement term of the actor loss (and in the ``"best"`` value target): where G is flat and eq. 4 has
+        policy-improvement term of the actor loss: where G is flat and eq. 4 has
         no gradient, the term still pulls A(s) towards the best of them when it beats A(s). 0 disables the term: the
         actor loss is eq. 4 alone
     :param improvement_coef: weight of the policy-improvement term
@@ -144,17 +182,17 @@ class RFPG(OffPolicyAlgorithm):
     :param outcome_bound: raise each value target to at least what the stored episode got from the state,
         gamma^k * w(s_k) where s_k is the special state that ended it (optimality tightening, He et al. 2017;
         self-imitation, Oh et al. 2018): a target's value reaches every state of a stored path to it at once
-        (docs/algorithm.md, "Version 0.5")
+        (docs/algorithm.md, "Value targets")
     :param residual_noise: add to each next state that P predicts, in the imagined value targets and in eq. 4's
         G(P(s, A(s))), the residual s' - P(s, a) of a random transition of the batch: P predicts the mean next
         state, and G at the mean next state overrates a state beside a hole that a slip falls into (Jensen's gap);
         a residual drawn from the batch is a sample of the env's own noise (a residual bootstrap), so the targets
-        average G over next states instead (docs/algorithm.md, "Version 0.6"). False: P's mean, as the paper reads
+        average G over next states instead (docs/algorithm.md, "Value targets"). False: P's mean, as the paper reads
     :param explore_until_outcome: act with epsilon = 1 (every action random, held as ``random_action_repeat`` says)
         until the first state with w != 0 is stored: before that every w is 0, G has nothing to rate and eq. 4's
         gradient only follows the networks' initialisation, which steers A to wherever that happens to peak instead
         of exploring (a car parked in MountainCar's valley). ``exploration_rate`` applies from then on
-        (docs/algorithm.md, "Version 0.7")
+        (docs/algorithm.md, "Exploration")
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
         (a subclass of ``StateQuantityReplayBuffer``, the default)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -163,10 +201,8 @@ class RFPG(OffPolicyAlgorithm):
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
         the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
-    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch``; unless it
-        names a ``features_extractor_class``, every network sees ``FourierFeaturesExtractor`` features of the
-        observation (sines and cosines at 4 octaves, sharper value edges: docs/algorithm.md, "Version 0.5");
-        ``BoxNormalizeExtractor`` is the observation mapped to [-1, 1] alone, as before 0.6
+    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch`` or
+        ``features_extractor_class`` (``RFPGPolicy``'s parameters)
     :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or wrappers used), 2 for
         debug messages
     :param seed: Seed for the pseudo random generators
@@ -199,7 +235,6 @@ class RFPG(OffPolicyAlgorithm):
         gradient_steps: int = 1,
         exploration_rate: float | Schedule = 0.1,
         action_noise: ActionNoise | None = None,
-        value_target: str = "predicted",
         target_policy_noise: float = 0.2,
         target_noise_clip: float = 0.5,
         n_action_samples: int = 16,
@@ -230,8 +265,6 @@ class RFPG(OffPolicyAlgorithm):
                 f"RFPG learns from the state quantity, not the reward: replay_buffer_class must be a subclass of "
                 f"sb3_rfpg.StateQuantityReplayBuffer, got {replay_buffer_class.__name__}"
             )
-        if value_target not in VALUE_TARGETS:
-            raise ValueError(f"value_target must be one of {VALUE_TARGETS}, got {value_target!r}")
         if policy_delay < 1:
             raise ValueError(f"policy_delay must be a positive number of gradient steps, got {policy_delay}")
         if random_action_repeat < 1:
@@ -240,16 +273,8 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"target_batch_size must be a number of samples >= 0, got {target_batch_size}")
         if horizon < 1:
             raise ValueError(f"horizon must be a positive number of imagined steps, got {horizon}")
-        if value_target == "sampled" and horizon > 1:
-            raise ValueError("value_target='sampled' bootstraps from the sampled s' and imagines nothing: use horizon=1")
         if improvement_batch_size is not None and improvement_batch_size < 1:
             raise ValueError(f"improvement_batch_size must be a number of states >= 1 or None, got {improvement_batch_size}")
-        if value_target == "best" and n_action_samples < 1:
-            raise ValueError("value_target='best' compares sampled actions: set n_action_samples >= 1")
-        # Every network sees Fourier features of the observation unless the caller picks an extractor (a new dict:
-        # policy_kwargs is the caller's). A model saved by 0.5 or older has no such entry and loads with the
-        # policy's own default, BoxNormalizeExtractor, as it was trained
-        policy_kwargs = {"features_extractor_class": FourierFeaturesExtractor, **(policy_kwargs or {})}
         super().__init__(
             policy,
             env,
@@ -276,7 +301,6 @@ class RFPG(OffPolicyAlgorithm):
             support_multi_env=True,
         )
         self.exploration_rate = exploration_rate
-        self.value_target = value_target
         self.target_policy_noise = target_policy_noise
         self.target_noise_clip = target_noise_clip
         self.n_action_samples = n_action_samples
@@ -370,29 +394,35 @@ class RFPG(OffPolicyAlgorithm):
             self._repeats_left[explore] -= 1
         return action, buffer_action
 
-    def _value_targets(self, replay_data: StateQuantitySamples, residuals: th.Tensor | None = None) -> th.Tensor:
+    def _sample_batch(self, batch_size: int) -> "TrainingBatch":
         """
-        Bootstrapped value targets of the sampled states s (eq. 5 for general states), shape (batch, 1).
+        Algorithm 1 line 8: ``batch_size`` samples (s, a, s', w) from the experience pool, followed by
+        ``target_batch_size`` transitions into a target state drawn from all that the buffer holds.
+        """
+        samples: StateQuantitySamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr,assignment]
+        into_targets = None
+        if self.target_batch_size > 0:
+            into_targets = self.replay_buffer.sample_targets(self.target_batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+        if into_targets is not None:
+            samples = StateQuantitySamples(*(th.cat(pair) for pair in zip(samples, into_targets, strict=True)))
+        return TrainingBatch(samples, batch_size)
+
+    def _value_targets(self, batch: "TrainingBatch", residuals: th.Tensor | None = None) -> th.Tensor:
+        """
+        Bootstrapped value targets of the sampled states s (eq. 5 for general states), shape (n_sampled, 1).
 
         Must be called under ``th.no_grad()``.
 
-        :param residuals: P's residuals on a batch, drawn from as imagined next states' noise (``residual_noise``)
+        :param residuals: P's residuals on the batch, drawn from as imagined next states' noise (``residual_noise``)
         """
-        if self.value_target in ("predicted", "best"):
-            targets = self._imagined_targets(replay_data.observations, residuals)
-            if self.value_target == "best":
-                _, sampled_values = self._best_sampled_actions(replay_data.observations, self.value_net_target)
-                targets = th.maximum(targets, self.gamma * sampled_values)
-        else:
-            # TD(0) on the sampled transition: a special next state contributes its own w
-            next_values = self.value_net_target(replay_data.next_observations).min(dim=1, keepdim=True).values
-            targets = th.where(self._special_mask(replay_data), replay_data.state_quantities, self.gamma * next_values)
+        sampled = batch.sampled
+        targets = self._imagined_targets(sampled.observations, residuals)
         if self.outcome_bound:
             # What the stored segment got from s, gamma^k * w(s_k) at the special state s_k that ended it: the value of
             # s is at least that (the behaviour policy reached s_k from s), which carries a target's value back along
             # every stored path to it at once, not H steps per update
-            known = replay_data.steps_to_outcome > 0
-            achieved = th.pow(self.gamma, replay_data.steps_to_outcome.float()) * replay_data.outcomes
+            known = sampled.steps_to_outcome > 0
+            achieved = th.pow(self.gamma, sampled.steps_to_outcome.float()) * sampled.outcomes
             targets = th.where(known, th.maximum(targets, achieved), targets)
         # eq. 5: V(s) = gamma * V(next), bounded by the special states' values
         return targets.clamp(-1.0, 1.0)
@@ -412,52 +442,36 @@ class RFPG(OffPolicyAlgorithm):
             return None
         return residuals[th.randint(len(residuals), (n,), device=residuals.device)]
 
-    def _imagined_targets(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> th.Tensor:
+    def _imagine(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
         """
-        eq. 5 unrolled ``horizon`` steps through P and A-target, shape (batch, 1).
+        An imagined rollout of ``horizon`` steps from s_0 = s through P and A-target: s_{k+1} = P(s_k, A-target(s_k) +
+        clipped noise), plus a residual drawn from ``residuals`` (P's errors on a batch, in its normalised delta units) at
+        every step when they are given.
 
-        From s_0 = s, s_{k+1} = P(s_k, A-target(s_k) + clipped noise), plus a residual drawn from ``residuals``
-        (P's errors on a batch, in its normalised delta units) at every step when they are given. Each imagined step
-        ends the episode with the probability q_k that P's learned Ŵ gives it; an episode that ends at s_{k+1} is worth
-        G-target(s_{k+1}) there, which eq. 5 regresses to W(s_{k+1}), and one that lasts H steps G-target(s_H)::
-
-            V(s) = sum_{k < H-1} gamma^(k+1) * prod_{j<k} (1 - q_j) * q_k * G'(s_{k+1})
-                   + gamma^H * prod_{j<H-1} (1 - q_j) * G'(s_H)
-
-        A spurious end (q_k > 0 at a general state) only shortens the horizon there: G'(s_{k+1}) is still a valid
-        bootstrap. ``horizon=1`` is gamma * G-target(P(s, A-target(s))), the one-step reading of eq. 5.
+        :return: the imagined states s_1 ... s_H stacked, shape (horizon, batch, *obs_shape), and Ŵ's probability
+            q_k that step k+1 ends the episode for k < H - 1, shape (horizon - 1, batch, 1)
         """
-        obs = observations
-        imagined, special_probs = [], []
-        n = len(observations)
+        obs, n = observations, len(observations)
+        imagined, end_probabilities = [], []
         for _ in range(self.horizon - 1):
-            obs, special_prob = self.predictor.imagine(obs, self._target_actions(obs), self._draw(residuals, n))
+            obs, end_probability = self.predictor.imagine(obs, self._target_actions(obs), self._draw(residuals, n))
             imagined.append(obs)
-            special_probs.append(special_prob)
+            end_probabilities.append(end_probability)
         imagined.append(self.predictor(obs, self._target_actions(obs), self._draw(residuals, n)))
-        # G-target of every imagined state in one batched pass: (horizon, batch, 1)
-        values = self.value_net_target(th.cat(imagined)).min(dim=1, keepdim=True).values.reshape(self.horizon, -1, 1)
-        # Probability that the imagined episode ends at step k+1: (1 - q_0) ... (1 - q_{k-1}) q_k, the last step gets the rest
-        ends = th.ones_like(values)
-        if self.horizon > 1:
-            q = th.stack(special_probs)  # (horizon - 1, batch, 1)
-            continuing = th.cumprod(1.0 - q, dim=0)
-            ends[0] = q[0]
-            ends[1:-1] = continuing[:-1] * q[1:]
-            ends[-1] = continuing[-1]
-        discounts = self.gamma ** th.arange(1, self.horizon + 1, device=self.device, dtype=values.dtype)
-        return (discounts.reshape(-1, 1, 1) * ends * values).sum(dim=0)
+        no_steps = th.zeros((0, n, 1), device=observations.device)
+        return th.stack(imagined), th.stack(end_probabilities) if end_probabilities else no_steps
 
-    def _target_transitions(self) -> StateQuantitySamples | None:
-        """``target_batch_size`` transitions into a target state, drawn from all that the buffer holds (None if none)."""
-        if self.target_batch_size == 0:
-            return None
-        return self.replay_buffer.sample_targets(self.target_batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+    def _imagined_targets(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> th.Tensor:
+        """eq. 5 unrolled ``horizon`` steps through P and A-target (``_imagine``, ``imagined_value``), shape (batch, 1)."""
+        states, end_probabilities = self._imagine(observations, residuals)
+        # G-target of every imagined state in one batched pass: (horizon, batch, 1)
+        values = self.value_net_target(states.flatten(end_dim=1)).min(dim=1, keepdim=True).values
+        return imagined_value(values.reshape(self.horizon, -1, 1), end_probabilities, self.gamma)
 
     @staticmethod
-    def _special_mask(replay_data: StateQuantitySamples) -> th.Tensor:
+    def _special_mask(samples: StateQuantitySamples) -> th.Tensor:
         """Next states whose value is their own w: terminal states and targets or failures (w != 0), (batch, 1)."""
-        return (replay_data.dones > 0) | (replay_data.state_quantities != 0)
+        return (samples.dones > 0) | (samples.state_quantities != 0)
 
     def _best_sampled_actions(self, observations: th.Tensor, value_net: ValueNet) -> tuple[th.Tensor, th.Tensor]:
         """
@@ -472,16 +486,34 @@ class RFPG(OffPolicyAlgorithm):
         best_values, best_idx = values.max(dim=1, keepdim=True)
         return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values
 
-    def _value_loss(self, values: th.Tensor, targets: th.Tensor, n_general: int) -> th.Tensor:
+    def _value_loss(self, values: th.Tensor, targets: th.Tensor) -> th.Tensor:
         """
         eq. 6: one mean of the squared errors over the sampled states (general states, regressed to their
-        bootstrapped targets) and the special next states in the batch (regressed to their own w).
+        bootstrapped targets) and the special next states of the batch (regressed to their own w).
 
-        :param values: G of every value network, shape (n_general + n_special, n_values)
-        :param targets: shape (n_general + n_special, 1)
-        :param n_general: number of general states, the first rows
+        :param values: G of every value network, shape (n_states, n_values)
+        :param targets: shape (n_states, 1)
         """
         return F.mse_loss(values, targets.expand_as(values))
+
+    def _actor_loss(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> th.Tensor:
+        """
+        eq. 4, -G(P(s, A(s))) averaged over the states (the gradient flows through P and G into A), plus the
+        policy-improvement term that pulls A(s) towards the best of ``n_action_samples`` random actions where
+        G(P(s, .)) rates it higher.
+        """
+        policy_actions = self.actor(observations)
+        predicted_next = self.predictor(observations, policy_actions, self._draw(residuals, len(observations)))
+        action_values = self.value_net(predicted_next).min(dim=1, keepdim=True).values
+        actor_loss = -action_values.mean()
+        if self.n_action_samples > 0:
+            n_improved = self.improvement_batch_size or len(observations)
+            with th.no_grad():
+                improvement_actions, improvement_values = self._best_sampled_actions(observations[:n_improved], self.value_net)
+            better = (improvement_values > action_values[:n_improved].detach()).float()
+            distances = ((policy_actions[:n_improved] - improvement_actions) ** 2).sum(dim=1, keepdim=True)
+            actor_loss = actor_loss + self.improvement_coef * (better * distances).mean()
+        return actor_loss
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # Switch to train mode (this affects batch norm / dropout)
@@ -491,53 +523,36 @@ class RFPG(OffPolicyAlgorithm):
         prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
-            # Algorithm 1 line 8: take n samples (s, a, s', w) from the experience pool, and the extra target transitions
-            replay_data: StateQuantitySamples = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr,assignment]
-            observations, actions = replay_data.observations, replay_data.actions
-            special = self._special_mask(replay_data)  # (batch, 1)
-            # The special states of eq. 6: the batch's special next states and the target transitions
-            special_next_obs = replay_data.next_observations[special.squeeze(1)]
-            special_w = replay_data.state_quantities[special.squeeze(1)]
-            model_obs, model_actions, special_labels = observations, actions, special.float()
-            into_targets = self._target_transitions()
-            if into_targets is not None:
-                special_next_obs = th.cat([special_next_obs, into_targets.next_observations])
-                special_w = th.cat([special_w, into_targets.state_quantities])
-                model_obs = th.cat([observations, into_targets.observations])
-                model_actions = th.cat([actions, into_targets.actions])
-                special_labels = th.cat([special_labels, th.ones_like(into_targets.state_quantities)])
+            # Algorithm 1 line 8: n samples (s, a, s', w) from the experience pool, and the extra target transitions
+            batch = self._sample_batch(batch_size)
+            sampled, special = batch.sampled, batch.special
 
-            # Optimize the prediction network P, line 11, eq. 7: (s' - P(s, a))^2 over the batch, in normalised delta
-            # units, and with horizon > 1 its end-of-episode model Ŵ(s, a) on the batch and the target transitions
-            if self.horizon > 1:
-                predicted_delta, special_logits = self.predictor.predict(model_obs, model_actions)
-                predicted_delta = predicted_delta[:batch_size]
-            else:
-                predicted_delta = self.predictor.predict_delta(observations, actions)
-            delta_target = self.predictor.delta_target(observations, replay_data.next_observations)
-            prediction_loss = F.mse_loss(predicted_delta, delta_target)
-            # P's errors on the batch: samples of the env's noise around the mean next state that P predicts
-            residuals = (delta_target - predicted_delta).detach() if self.residual_noise else None
-            if self.horizon > 1:
-                # Balanced: special steps are rare, and a spurious end costs the value target little (_imagined_targets)
-                n_special = special_labels.sum()
-                pos_weight = (len(special_labels) - n_special) / n_special.clamp(min=1.0)
-                special_loss = F.binary_cross_entropy_with_logits(special_logits, special_labels, pos_weight=pos_weight)
+            # Line 11, eq. 7: optimize the prediction network P, and with horizon > 1 its end-of-episode model Ŵ
+            prediction_loss, special_loss, model_residuals = self.predictor.loss(
+                batch.samples.observations,
+                batch.samples.actions,
+                batch.samples.next_observations,
+                special.float() if self.horizon > 1 else None,
+                n_predicted=batch.n_sampled,
+            )
+            if special_loss is not None:
                 special_losses.append(special_loss.item())
                 prediction_loss = prediction_loss + special_loss
             prediction_losses.append(prediction_loss.item())
             self.predictor.optimizer.zero_grad()
             prediction_loss.backward()
             self.predictor.optimizer.step()
+            # P's errors on the batch: samples of the env's noise around the mean next state that P predicts
+            residuals = model_residuals if self.residual_noise else None
 
             with th.no_grad():
                 # eq. 5: general states are regressed to gamma * G-target(p), special states to their own w
-                value_targets = self._value_targets(replay_data, residuals)  # (batch, 1)
+                value_targets = self._value_targets(batch, residuals)
 
-            # Optimize the value network G, line 9, eq. 6: (target - G)^2 for every value network
-            values = self.value_net(th.cat([observations, special_next_obs]))
-            targets = th.cat([value_targets, special_w])
-            value_loss = self._value_loss(values, targets, n_general=batch_size)
+            # Line 9, eq. 6: optimize the value network G on the sampled states and the batch's special next states
+            special_rows = special.squeeze(1)
+            values = self.value_net(th.cat([sampled.observations, batch.samples.next_observations[special_rows]]))
+            value_loss = self._value_loss(values, th.cat([value_targets, batch.samples.state_quantities[special_rows]]))
             value_losses.append(value_loss.item())
             self.value_net.optimizer.zero_grad()
             value_loss.backward()
@@ -545,23 +560,8 @@ class RFPG(OffPolicyAlgorithm):
 
             # Delayed policy updates (policy_delay=1: every step, as in Algorithm 1)
             if self._n_updates % self.policy_delay == 0:
-                # Optimize the action network A, line 10, eq. 4: -G(P(s, A(s))); the gradient flows through P and G,
-                # but only A's parameters receive it
-                policy_actions = self.actor(observations)
-                predicted_next = self.predictor(observations, policy_actions, self._draw(residuals, batch_size))
-                action_values = self.value_net(predicted_next).min(dim=1, keepdim=True).values
-                actor_loss = -action_values.mean()
-                if self.n_action_samples > 0:
-                    # Policy improvement: pull A(s) towards a sampled action that G(P(s, .)) rates higher
-                    n_improved = self.improvement_batch_size or batch_size
-                    with th.no_grad():
-                        improvement_actions, improvement_values = self._best_sampled_actions(
-                            observations[:n_improved], self.value_net
-                        )
-                    better = (improvement_values > action_values[:n_improved].detach()).float()
-                    distances = ((policy_actions[:n_improved] - improvement_actions) ** 2).sum(dim=1, keepdim=True)
-                    improvement_loss = (better * distances).mean()
-                    actor_loss = actor_loss + self.improvement_coef * improvement_loss
+                # Line 10, eq. 4: optimize the action network A; only A's parameters receive the gradient
+                actor_loss = self._actor_loss(sampled.observations, residuals)
                 actor_losses.append(actor_loss.item())
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward(inputs=list(self.actor.parameters()))
@@ -608,8 +608,8 @@ class RFPG(OffPolicyAlgorithm):
         force_reset: bool = True,
         **kwargs,
     ) -> SelfRFPG:
-        data = check_model_file(path)
-        model = super().load(
+        check_model_file(path)
+        return super().load(
             path,
             env=env,
             device=device,
@@ -618,31 +618,6 @@ class RFPG(OffPolicyAlgorithm):
             force_reset=force_reset,
             **kwargs,
         )
-        # A model of an older version goes on learning as it did, not with the defaults that came later
-        if data is not None:
-            for name, value in SETTINGS_BEFORE.items():
-                if name not in data and name not in kwargs:
-                    setattr(model, name, value)
-            model.current_exploration_rate = model._exploration_rate()
-        return model
-
-    def set_parameters(
-        self,
-        load_path_or_dict: str | dict[str, Any],
-        exact_match: bool = True,
-        device: th.device | str = "auto",
-    ) -> None:
-        try:
-            super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
-        except RuntimeError as error:
-            if "predictor.special_net" not in str(error):
-                raise
-            # A RuntimeError, as load_state_dict's: SB3's load() reads a ValueError as a DQN file of SB3 < 2.4
-            raise RuntimeError(
-                "These parameters were saved by sb3-rfpg 0.2 or older, whose prediction network has no end-of-episode "
-                "model (predictor.special_net, new in 0.3 for horizon > 1). Load the model with the version that saved "
-                "it (pip install 'sb3-rfpg<0.3'), or train it again with this one."
-            ) from error
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "actor_target", "value_net", "value_net_target", "predictor"]
