@@ -30,6 +30,21 @@ from sb3_rfpg.policies import (
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
 
+def outcome_bounded(targets: th.Tensor, steps_to_outcome: th.Tensor, outcomes: th.Tensor, gamma: float) -> th.Tensor:
+    """
+    Value targets raised to what the stored segment got from each state, gamma^k * w(s_k) at the special state s_k
+    that ended it k steps on: the value of s is at least that (the behaviour policy reached s_k from s), which carries a
+    target's value back along every stored path to it at once, not H steps per update. A state whose segment has no
+    known outcome (``steps_to_outcome`` -1) keeps its target.
+
+    :param targets: shape (batch, 1)
+    :param steps_to_outcome: k, shape (batch, 1), -1 where not known
+    :param outcomes: w(s_k), shape (batch, 1)
+    """
+    achieved = th.pow(gamma, steps_to_outcome.float()) * outcomes
+    return th.where(steps_to_outcome > 0, th.maximum(targets, achieved), targets)
+
+
 class TrainingBatch(NamedTuple):
     """
     The transitions of one gradient step: the ``n_sampled`` samples of Algorithm 1 line 8, followed by the extra
@@ -418,12 +433,7 @@ class RFPG(OffPolicyAlgorithm):
         sampled = batch.sampled
         targets = self._imagined_targets(sampled.observations, residuals)
         if self.outcome_bound:
-            # What the stored segment got from s, gamma^k * w(s_k) at the special state s_k that ended it: the value of
-            # s is at least that (the behaviour policy reached s_k from s), which carries a target's value back along
-            # every stored path to it at once, not H steps per update
-            known = sampled.steps_to_outcome > 0
-            achieved = th.pow(self.gamma, sampled.steps_to_outcome.float()) * sampled.outcomes
-            targets = th.where(known, th.maximum(targets, achieved), targets)
+            targets = outcome_bounded(targets, sampled.steps_to_outcome, sampled.outcomes, self.gamma)
         # eq. 5: V(s) = gamma * V(next), bounded by the special states' values
         return targets.clamp(-1.0, 1.0)
 

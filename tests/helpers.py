@@ -18,9 +18,6 @@ OPTIMIZED_NETWORKS = ("actor", "value_net", "predictor")
 
 
 def make_model(env=ENV_ID, **kwargs) -> RFPG:
-    if kwargs.get("value_target") == "sampled":
-        # TD(0) on the sampled s' imagines nothing (refused with horizon > 1, see test_invalid_arguments)
-        kwargs.setdefault("horizon", 1)
     return RFPG("MlpPolicy", env, **{**TINY, **kwargs})
 
 

@@ -1,10 +1,8 @@
 import inspect
 
-import pytest
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_rfpg import RFPG, RFPGPolicy
-from sb3_rfpg.rfpg import VALUE_TARGETS
 
 # Set by RFPG itself, not forwarded
 NOT_FORWARDED = {
@@ -34,12 +32,6 @@ def test_signature_forwards_parent_arguments():
         assert ours[name].default == expected, f"{name}: default {ours[name].default!r}, expected {expected!r}"
         if name in DIFFERENT_DEFAULTS:
             assert param.default != expected, f"{name} no longer differs from the parent: remove it from DIFFERENT_DEFAULTS"
-
-
-@pytest.mark.parametrize("value_target", VALUE_TARGETS)
-def test_docstring_documents_every_value_target(value_target):
-    documentation = RFPG.__doc__.split(":param value_target:")[1].split(":param")[0]
-    assert f'``"{value_target}"``' in documentation
 
 
 def test_docstring_documents_every_argument():

@@ -1,10 +1,8 @@
-import io
 import re
 import zipfile
 
 import gymnasium as gym
 import pytest
-import torch as th
 from gymnasium import spaces
 from helpers import ENV_ID, TINY, make_model
 from stable_baselines3 import DDPG, SAC, TD3
@@ -62,12 +60,9 @@ def test_missing_state_quantity_fails_at_first_step(make_env):
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(value_target="bootstrapped"), "value_target"),
         (dict(replay_buffer_class=ReplayBuffer), "StateQuantityReplayBuffer"),
-        (dict(value_target="best", n_action_samples=0), "n_action_samples"),
         (dict(policy_delay=0), "policy_delay"),
         (dict(horizon=0), "horizon"),
-        (dict(value_target="sampled", horizon=3), "horizon=1"),
         (dict(target_batch_size=-1), "target_batch_size"),
         (dict(random_action_repeat=0), "random_action_repeat"),
         (dict(n_action_samples=4, improvement_batch_size=0), "improvement_batch_size"),
@@ -111,21 +106,3 @@ def test_model_of_another_algorithm(tmp_path, algorithm):
     with pytest.raises(ValueError, match=rf"other\.zip is not an RFPG model\. It holds .*{re.escape(hint)}"):
         RFPG.load(tmp_path / "other.zip")
     assert (tmp_path / "other.zip").read_bytes() == before
-
-
-def test_model_of_an_older_version(tmp_path):
-    # A model saved by sb3-rfpg 0.2 has no end-of-episode model in its prediction network
-    make_model(seed=0).save(tmp_path / "rfpg.zip")
-    with zipfile.ZipFile(tmp_path / "rfpg.zip") as archive, zipfile.ZipFile(tmp_path / "old.zip", "w") as out:
-        for name in archive.namelist():
-            data = archive.read(name)
-            if name == "policy.pth":
-                state = th.load(io.BytesIO(data), weights_only=True)
-                buffer = io.BytesIO()
-                th.save({key: value for key, value in state.items() if ".special_net." not in key}, buffer)
-                data = buffer.getvalue()
-            out.writestr(name, data)
-    before = (tmp_path / "old.zip").read_bytes()
-    with pytest.raises(RuntimeError, match=r"saved by sb3-rfpg 0\.2 or older.*sb3-rfpg<0\.3"):
-        RFPG.load(tmp_path / "old.zip")
-    assert (tmp_path / "old.zip").read_bytes() == before

@@ -389,7 +389,8 @@ def test_performance_profiles():
 
 
 def test_suites_share_identical_runs(tmp_path):
-    from benchmarks.suite.runner import copy_finished, is_done
+    from benchmarks.suite.results import is_done
+    from benchmarks.suite.runner import copy_finished
 
     run, other_run = suite.plan(suite.SUITES["smoke"])[:2]
     mine, theirs = tmp_path / "mine", tmp_path / "theirs"

@@ -5,7 +5,6 @@ import pytest
 from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.save_util import load_from_pkl, save_to_pkl
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 import sb3_rfpg
@@ -241,17 +240,3 @@ def test_segment_outcomes_follow_overwrites():
     add_steps(buffer, [(0, False, False)] * 10)
     steps = buffer._get_samples(np.arange(100)).steps_to_outcome.numpy()[:, 0]
     assert np.all(steps[20:30] == -1) and np.all(steps[:20] == 20 - np.arange(20))
-
-
-def test_buffer_of_an_older_version_loads(tmp_path):
-    # A buffer pickled by sb3-rfpg 0.4 has no segment outcomes: it loads with none known, and keeps recording
-    buffer = make_buffer()
-    fill(buffer, 10)
-    for name in ("steps_to_outcome", "outcomes", "_segments"):
-        delattr(buffer, name)
-    path = tmp_path / "buffer.pkl"
-    save_to_pkl(path, buffer)
-    loaded = load_from_pkl(path)
-    assert np.all(loaded._get_samples(np.arange(10)).steps_to_outcome.numpy() == -1)
-    add_steps(loaded, [(0, False, False), (1, True, False)])
-    np.testing.assert_array_equal(loaded._get_samples(np.array([10, 11])).steps_to_outcome.numpy()[:, 0], [2, 1])

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from benchmarks import suite
-from benchmarks.suite.runner import zoo_folder
+from benchmarks.suite.results import zoo_folder
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="the suite runs on Ray: pip install .[bench]")
 

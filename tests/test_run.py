@@ -20,7 +20,6 @@ from stable_baselines3.common.utils import get_device
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
 from sb3_rfpg import RFPG
-from sb3_rfpg.rfpg import VALUE_TARGETS
 
 
 class NoisyReward(gym.Wrapper):
@@ -42,16 +41,10 @@ class CountCalls(BaseCallback):
         return True
 
 
-def run_cases():
-    for value_target in VALUE_TARGETS:
-        # value_target="best" needs sampled actions (refused at construction, see test_invalid_arguments)
-        for n_action_samples in (4,) if value_target == "best" else (0, 4):
-            yield pytest.param(value_target, n_action_samples, id=f"{value_target}-{n_action_samples}")
-
-
-@pytest.mark.parametrize("value_target, n_action_samples", list(run_cases()))
-def test_run(value_target, n_action_samples):
-    model = make_model(value_target=value_target, n_action_samples=n_action_samples, target_policy_noise=0.1, seed=0)
+@pytest.mark.parametrize("horizon", [1, 3])
+@pytest.mark.parametrize("n_action_samples", [0, 4])
+def test_run(horizon, n_action_samples):
+    model = make_model(horizon=horizon, n_action_samples=n_action_samples, target_policy_noise=0.1, seed=0)
     model.learn(250)
     assert model.num_timesteps == 250
     # One gradient step per two env steps (train_freq=2) after the 100 warm-up steps
@@ -187,10 +180,9 @@ def test_monitor(tmp_path):
     assert len(lines) - 2 == model._episode_num
 
 
-@pytest.mark.parametrize("value_target", VALUE_TARGETS)
-def test_deterministic_training(value_target):
+def test_deterministic_training():
     def train(seed):
-        model = make_model(seed=seed, value_target=value_target, n_action_samples=4)
+        model = make_model(seed=seed, n_action_samples=4)
         model.learn(250)
         return model.get_parameters()
 

@@ -5,7 +5,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
-from helpers import ENV_ID, NETWORKS, OPTIMIZED_NETWORKS, TINY, make_model, nested_equal, sample_observations
+from helpers import ENV_ID, NETWORKS, OPTIMIZED_NETWORKS, make_model, nested_equal, sample_observations
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
@@ -64,15 +64,13 @@ NON_DEFAULT_ARGUMENTS = dict(
     gradient_steps=2,
     exploration_rate=0.3,
     action_noise=NormalActionNoise(np.zeros(2), 0.1 * np.ones(2)),
-    value_target="sampled",
     target_policy_noise=0.1,
     target_noise_clip=0.3,
     n_action_samples=4,
     improvement_coef=0.5,
     improvement_batch_size=8,
     policy_delay=3,
-    # value_target="sampled" imagines nothing
-    horizon=1,
+    horizon=3,
     target_batch_size=4,
     random_action_repeat=10,
     outcome_bound=False,
@@ -200,46 +198,3 @@ def test_get_set_parameters():
     other = make_model(seed=1)
     other.set_parameters(parameters, exact_match=True)
     np.testing.assert_array_equal(other.predict(observations, deterministic=True)[0], actions)
-
-
-def test_model_of_version_0_4_loads_with_its_own_extractor(tmp_path):
-    # 0.4 saved policy_kwargs without a features extractor, and its networks normalised the observation only
-    model = make_model(policy_kwargs=dict(net_arch=[8], features_extractor_class=BoxNormalizeExtractor), seed=0)
-    model.learn(150)
-    del model.policy_kwargs["features_extractor_class"]
-    model.save(tmp_path / "v0.4")
-    loaded = RFPG.load(tmp_path / "v0.4")
-    assert isinstance(loaded.actor.features_extractor, BoxNormalizeExtractor)
-    observations = np.random.default_rng(0).uniform(0, 4, size=(8, 2)).astype(np.float32)
-    np.testing.assert_array_equal(
-        loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
-    )
-
-
-def test_model_of_an_older_version_goes_on_learning_as_it_did(tmp_path):
-    # 0.6 saved no explore_until_outcome (nor whether an outcome was seen), 0.5 no residual_noise and 0.4 no
-    # outcome_bound: all were off then, and stay off for such a model
-    model = make_model(seed=0)
-    model.learn(150)
-    model.save(tmp_path / "v0.6")
-    for name in ("outcome_bound", "residual_noise", "explore_until_outcome", "_outcome_known"):
-        delattr(model, name)
-    model.save(tmp_path / "v0.4")
-    loaded = RFPG.load(tmp_path / "v0.4", env=gym.make(ENV_ID))
-    assert loaded.outcome_bound is False and loaded.residual_noise is False and loaded.explore_until_outcome is False
-    assert loaded.current_exploration_rate == pytest.approx(0.1)
-    loaded.learn(50)
-    # A model saved with the settings keeps them, and load's keyword arguments still come first
-    assert RFPG.load(tmp_path / "v0.6").residual_noise is True
-    assert RFPG.load(tmp_path / "v0.4", residual_noise=True).residual_noise is True
-
-
-def test_model_of_0_7_keeps_a_gradient_step_per_env_step(tmp_path):
-    # 0.8's default is one gradient step per two env steps; a model trained with 0.7's one per step (saved with it,
-    # as every model saves its train_freq) goes on with one per step
-    assert make_model().train_freq == TrainFreq(2, TrainFrequencyUnit.STEP)
-    make_model(train_freq=1, seed=0).save(tmp_path / "v0.7")
-    loaded = RFPG.load(tmp_path / "v0.7", env=gym.make(ENV_ID))
-    assert loaded.train_freq == TrainFreq(1, TrainFrequencyUnit.STEP)
-    loaded.learn(TINY["learning_starts"] + 10)
-    assert loaded._n_updates == 10

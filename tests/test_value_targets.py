@@ -6,71 +6,87 @@ from torch.nn.utils import parameters_to_vector
 
 from sb3_rfpg import RFPG, StateQuantitySamples
 from sb3_rfpg.policies import BoxNormalizeExtractor
+from sb3_rfpg.rfpg import TrainingBatch, imagined_value, outcome_bounded
 
 
-def hand_set_model(horizon: int, special_probs: tuple[float, ...]) -> tuple[RFPG, th.Tensor]:
+def hand_set_model(horizon: int, delta: tuple[float, float], special_logit: float) -> RFPG:
     """
-    RFPG on a hand-set corridor: P moves x one cell right (x -> x + 1), the step from x ends the episode with
-    probability special_probs[x], and G-target(x) = x / 10 (the minimum of heads x / 10 and x / 10 + 1).
+    RFPG on the 4x4 lake whose P moves every state by ``delta`` (in P's delta units: half-widths of 2 cells) and ends
+    every step with probability sigmoid(special_logit), whatever the state and action: the last layers of P's two
+    networks are set by hand.
     """
-    model = make_model(horizon=horizon, gamma=0.5, target_policy_noise=0.0, seed=0)
-    step = th.tensor([1.0, 0.0])
-    probs = th.tensor(special_probs)
-
-    def forward(obs, actions, noise=None):
-        # The noise is in P's delta units, which are cells here (half-widths of 1)
-        return obs + step if noise is None else obs + step + noise
-
-    def imagine(obs, actions, noise=None):
-        return forward(obs, actions, noise), probs[obs[:, 0].long()].reshape(-1, 1)
-
-    model.predictor.imagine = imagine
-    model.predictor.forward = forward
-    model.value_net_target.forward = lambda obs: th.stack([obs[:, 0] / 10, obs[:, 0] / 10 + 1], dim=1)
-    return model, th.zeros((1, 2))
+    model = make_model(horizon=horizon, target_policy_noise=0.0, seed=0)
+    with th.no_grad():
+        for network, bias in ((model.predictor.delta_net, delta), (model.predictor.special_net, (special_logit,))):
+            network[-1].weight.zero_()
+            network[-1].bias.copy_(th.tensor(bias))
+    return model
 
 
 @pytest.mark.parametrize(
-    "horizon, special_probs, expected",
+    "special_probs, expected",
     [
         # one step: gamma * G'(s_1)
-        (1, (0.0,), 0.5 * 0.1),
+        ((), 0.5 * 0.1),
         # three steps that never end: gamma^3 * G'(s_3)
-        (3, (0.0, 0.0, 0.0), 0.125 * 0.3),
+        ((0.0, 0.0), 0.125 * 0.3),
         # the first step surely ends the episode: gamma * G'(s_1), whatever follows
-        (3, (1.0, 0.0, 0.0), 0.5 * 0.1),
+        ((1.0, 0.0), 0.5 * 0.1),
         # ends at s_1 with 0.25, at s_2 with 0.75 * 0.5, lasts to s_3 with 0.75 * 0.5
-        (3, (0.25, 0.5, 0.0), 0.5 * 0.25 * 0.1 + 0.25 * 0.375 * 0.2 + 0.125 * 0.375 * 0.3),
-        # the last step's own end probability is not used: G'(s_H) is regressed to w at special states
-        (2, (0.0, 1.0), 0.25 * 0.2),
+        ((0.25, 0.5), 0.5 * 0.25 * 0.1 + 0.25 * 0.375 * 0.2 + 0.125 * 0.375 * 0.3),
+        # the last step has no end probability: G'(s_H) is regressed to w at special states
+        ((0.0,), 0.25 * 0.2),
     ],
 )
-def test_imagined_target_stops_at_special_states(horizon, special_probs, expected):
-    model, observations = hand_set_model(horizon, special_probs)
-    with th.no_grad():
-        target = model._imagined_targets(observations)
+def test_imagined_value_stops_at_special_states(special_probs, expected):
+    # G'(s_k) = k / 10 along the rollout, gamma = 0.5
+    horizon = len(special_probs) + 1
+    values = (th.arange(1, horizon + 1, dtype=th.float32) / 10).reshape(horizon, 1, 1)
+    end_probabilities = th.tensor(special_probs).reshape(horizon - 1, 1, 1)
+    target = imagined_value(values, end_probabilities, gamma=0.5)
     assert target.shape == (1, 1)
     assert target.item() == pytest.approx(expected)
 
 
+def test_imagined_value_is_per_state():
+    # Two states of a batch: one whose first step ends the episode, one that goes on to s_2
+    values = th.tensor([[[1.0], [1.0]], [[0.0], [0.5]]])
+    end_probabilities = th.tensor([[[1.0], [0.0]]])
+    assert imagined_value(values, end_probabilities, gamma=0.9).squeeze(1).tolist() == pytest.approx([0.9, 0.81 * 0.5])
+
+
+@pytest.mark.parametrize("horizon", [1, 3])
+def test_imagine_follows_the_prediction_network(horizon):
+    # P moves x by one cell (half a half-width) per step and ends each step with probability sigmoid(0) = 0.5
+    model = hand_set_model(horizon, delta=(0.5, 0.0), special_logit=0.0)
+    observations = th.tensor([[0.5, 0.5], [1.5, 2.5]])
+    with th.no_grad():
+        states, end_probabilities = model._imagine(observations)
+    steps = th.arange(1, horizon + 1, dtype=th.float32).reshape(-1, 1, 1)
+    # One cell to the right per step, clipped to the lake's edge at 4
+    expected = (observations + steps * th.tensor([1.0, 0.0])).clamp(max=4.0)
+    assert th.allclose(states, expected)
+    assert end_probabilities.shape == (horizon - 1, 2, 1)
+    assert th.allclose(end_probabilities, th.full_like(end_probabilities, 0.5))
+
+
 @pytest.mark.parametrize(
-    "horizon, residual, expected",
+    "horizon, residual, expected_x",
     [
-        # one step that the residual takes one cell further: gamma * G'(s + 2)
-        (1, 1.0, 0.5 * 0.2),
-        # three steps of it: gamma^3 * G'(s + 6)
-        (3, 1.0, 0.125 * 0.6),
-        # a residual that cancels P's step: the imagined state stays at x = 0
-        (3, -1.0, 0.0),
+        # one step that the residual takes one cell further: x + 2
+        (1, 0.5, 2.5),
+        # three steps of it, clipped to the lake's edge at 4
+        (3, 0.5, 4.0),
+        # a residual that cancels P's step: the imagined state stays where it is
+        (3, -0.5, 0.5),
     ],
 )
-def test_imagined_target_adds_drawn_residuals(horizon, residual, expected):
+def test_imagine_adds_drawn_residuals(horizon, residual, expected_x):
     # Every imagined step draws a residual from the ones given; with a single one, every draw is that one
-    model, observations = hand_set_model(horizon, (0.0,) * 8)
-    residuals = th.tensor([[residual, 0.0]])
+    model = hand_set_model(horizon, delta=(0.5, 0.0), special_logit=0.0)
     with th.no_grad():
-        assert model._imagined_targets(observations, residuals).item() == pytest.approx(expected)
-        assert model._imagined_targets(observations).item() == pytest.approx(0.5**horizon * horizon / 10)
+        states, _ = model._imagine(th.tensor([[0.5, 0.5]]), th.tensor([[residual, 0.0]]))
+    assert states[-1, 0].tolist() == pytest.approx([expected_x, 0.5])
 
 
 def test_residual_draws_are_rows_of_the_batch():
@@ -94,33 +110,42 @@ def test_residual_noise_changes_the_update():
 
 
 @pytest.mark.parametrize(
-    "outcome_bound, steps_to_outcome, outcome, expected",
+    "steps_to_outcome, outcome, expected",
     [
-        # The stored path reached a target 2 steps on: gamma^2 * 1 beats the imagined gamma * G'(s_1)
-        (True, 2, 1.0, 0.25),
+        # The stored path reached a target 2 steps on: gamma^2 * 1 beats the imagined target 0.05
+        (2, 1.0, 0.25),
         # It reached a target 8 steps on: 0.5^8 is below the imagined target, which stays
-        (True, 8, 1.0, 0.5 * 0.1),
+        (8, 1.0, 0.05),
         # A failure, or no known outcome: the imagined target stays
-        (True, 1, -1.0, 0.5 * 0.1),
-        (True, -1, 0.0, 0.5 * 0.1),
-        # Switched off, the stored outcome is not read
-        (False, 2, 1.0, 0.5 * 0.1),
+        (1, -1.0, 0.05),
+        (-1, 0.0, 0.05),
     ],
 )
-def test_outcome_bound(outcome_bound, steps_to_outcome, outcome, expected):
-    model, observations = hand_set_model(1, (0.0,))
+def test_outcome_bound(steps_to_outcome, outcome, expected):
+    bounded = outcome_bounded(
+        th.tensor([[0.05]]), th.tensor([[steps_to_outcome]], dtype=th.int32), th.tensor([[outcome]]), gamma=0.5
+    )
+    assert bounded.item() == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("outcome_bound", [True, False])
+def test_value_targets_read_the_outcome_bound(outcome_bound):
+    # P stays put and G' is about 0 at initialisation: a stored target one step on bounds the target at gamma
+    model = hand_set_model(1, delta=(0.0, 0.0), special_logit=0.0)
     model.outcome_bound = outcome_bound
-    replay_data = StateQuantitySamples(
+    observations = th.tensor([[0.5, 0.5]])
+    samples = StateQuantitySamples(
         observations,
         th.zeros((1, 2)),
         observations,
         th.zeros((1, 1)),
         th.zeros((1, 1)),
-        th.tensor([[steps_to_outcome]], dtype=th.int32),
-        th.tensor([[outcome]]),
+        th.tensor([[1]], dtype=th.int32),
+        th.tensor([[1.0]]),
     )
     with th.no_grad():
-        assert model._value_targets(replay_data).item() == pytest.approx(expected)
+        target = model._value_targets(TrainingBatch(samples, 1)).item()
+    assert (target == pytest.approx(model.gamma)) == outcome_bound
 
 
 def test_improvement_batch_size():
@@ -159,10 +184,9 @@ def test_special_state_model_learns_the_lake():
     assert (~predicted[(w == 0) & ~done]).float().mean() >= 0.9
 
 
-@pytest.mark.parametrize("value_target", ["predicted", "best"])
-def test_horizon_runs_and_is_deterministic(value_target):
+def test_horizon_runs_and_is_deterministic():
     def train(seed):
-        model = make_model(seed=seed, horizon=3, value_target=value_target, n_action_samples=4)
+        model = make_model(seed=seed, horizon=3, n_action_samples=4)
         model.learn(250)
         return model
 
