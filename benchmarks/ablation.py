@@ -56,8 +56,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     # Every network updated at every gradient step, as Algorithm 1 does
     "algorithm_1": ALGORITHM_1,
     "separate_special_loss": ALGORITHM_1,
-    "sampled": pinned(ALGORITHM_1, value_target="sampled"),
-    "best": pinned(V02, value_target="best", n_action_samples=16),
+    # Value targets of other readings of eq. 5 (subclasses below): TD(0) on the sampled s', and the larger of the
+    # imagined target and the best of n_action_samples random actions
+    "sampled": ALGORITHM_1,
+    "best": pinned(V02, n_action_samples=16),
     "improvement": pinned(ALGORITHM_1, n_action_samples=16),
     "policy_delay_2": pinned(V02, policy_delay=2, policy_kwargs={"optimizer_kwargs": {}}),
     "lr_3e-4": pinned(V02, learning_rate=3e-4),
@@ -116,13 +118,53 @@ def separate_special_loss_rfpg():
     from sb3_rfpg import RFPG
 
     class SeparateSpecialLossRFPG(RFPG):
-        def _value_loss(self, values, targets, n_general):
+        def _sample_batch(self, batch_size):
+            self._n_general = batch_size
+            return super()._sample_batch(batch_size)
+
+        def _value_loss(self, values, targets):
+            n_general = self._n_general
             loss = F.mse_loss(values[:n_general], targets[:n_general].expand_as(values[:n_general]))
             if len(values) > n_general:
                 loss = loss + F.mse_loss(values[n_general:], targets[n_general:].expand_as(values[n_general:]))
             return loss
 
     return SeparateSpecialLossRFPG
+
+
+def sampled_target_rfpg():
+    """RFPG whose value target is TD(0) on the sampled s', gamma * G-target(s'), a special s' its own w (horizon=1)."""
+    import torch as th
+
+    from sb3_rfpg import RFPG
+    from sb3_rfpg.rfpg import outcome_bounded
+
+    class SampledTargetRFPG(RFPG):
+        def _value_targets(self, batch, residuals=None):
+            sampled = batch.sampled
+            next_values = self.value_net_target(sampled.next_observations).min(dim=1, keepdim=True).values
+            special = (sampled.dones > 0) | (sampled.state_quantities != 0)
+            targets = th.where(special, sampled.state_quantities, self.gamma * next_values)
+            if self.outcome_bound:
+                targets = outcome_bounded(targets, sampled.steps_to_outcome, sampled.outcomes, self.gamma)
+            return targets.clamp(-1.0, 1.0)
+
+    return SampledTargetRFPG
+
+
+def best_target_rfpg():
+    """RFPG whose value target is the larger of the imagined one and gamma * G-target(P(s, a)) at the best sampled a."""
+    import torch as th
+
+    from sb3_rfpg import RFPG
+
+    class BestTargetRFPG(RFPG):
+        def _imagined_targets(self, observations, residuals=None):
+            targets = super()._imagined_targets(observations, residuals)
+            _, sampled_values = self._best_sampled_actions(observations, self.value_net_target)
+            return th.maximum(targets, self.gamma * sampled_values)
+
+    return BestTargetRFPG
 
 
 def oracle_w_rfpg(env_id: str):
@@ -139,8 +181,8 @@ def oracle_w_rfpg(env_id: str):
             super()._setup_model()
             predictor = self.predictor
 
-            def imagine(obs, actions):
-                next_obs = predictor(obs, actions)
+            def imagine(obs, actions, noise=None):
+                next_obs = predictor(obs, actions, noise)
                 special = lake.state_quantity(next_obs.cpu().numpy()) != 0
                 return next_obs, th.as_tensor(special, dtype=th.float32, device=next_obs.device).reshape(-1, 1)
 
@@ -185,6 +227,10 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
 
     if variant == "separate_special_loss":
         algorithm = separate_special_loss_rfpg()
+    elif variant == "sampled":
+        algorithm = sampled_target_rfpg()
+    elif variant == "best":
+        algorithm = best_target_rfpg()
     elif variant == "oracle_w":
         algorithm = oracle_w_rfpg(env_id)
     else:

@@ -2,7 +2,7 @@ import os
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
 from sb3_rfpg.policies import RFPGPolicy
-from sb3_rfpg.rfpg import RFPG
+from sb3_rfpg.rfpg import RFPG, paper_hyperparams
 from sb3_rfpg.wrappers import StateQuantityWrapper
 
 # Read the version from a single source
@@ -16,4 +16,5 @@ __all__ = [
     "StateQuantityReplayBuffer",
     "StateQuantitySamples",
     "StateQuantityWrapper",
+    "paper_hyperparams",
 ]

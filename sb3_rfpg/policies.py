@@ -67,14 +67,15 @@ class FourierFeaturesExtractor(BaseFeaturesExtractor):
     [-1, 1], so it gets no sines: its frequencies are 0 (constant features).
 
     :param observation_space: a Box observation space
-    :param n_frequencies: number of octaves k; the features are (1 + 2 * n_frequencies) times the observation's size
+    :param n_frequencies: number of octaves k; the features are (1 + 2 * n_frequencies) times the observation's size.
+        0 gives the normalised observation alone, as ``BoxNormalizeExtractor``
     """
 
     frequencies: th.Tensor
 
     def __init__(self, observation_space: spaces.Box, n_frequencies: int = 4) -> None:
-        if n_frequencies < 1:
-            raise ValueError(f"n_frequencies must be a number of octaves >= 1, got {n_frequencies}")
+        if n_frequencies < 0:
+            raise ValueError(f"n_frequencies must be a number of octaves >= 0, got {n_frequencies}")
         obs_dim = int(np.prod(observation_space.shape))
         super().__init__(observation_space, obs_dim * (1 + 2 * n_frequencies))
         self.normalize = BoxNormalizeExtractor(observation_space)

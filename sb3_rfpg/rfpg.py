@@ -92,6 +92,30 @@ def imagined_value(values: th.Tensor, end_probabilities: th.Tensor, gamma: float
     return (discounts.reshape(-1, 1, 1) * ends * values).sum(dim=0)
 
 
+def paper_hyperparams() -> dict[str, Any]:
+    """
+    RFPG's keyword arguments for Algorithm 1 as the paper writes it, a new dict: ``RFPG("MlpPolicy", env,
+    **paper_hyperparams())``. One-step value targets (eq. 5 with H = 1), gamma 0.9 (§4.1), one value network whose
+    input is the observation alone, plain epsilon-greedy exploration from the first step, every network updated at
+    every env step, eq. 4 alone as the actor loss; none of the additions that the defaults make
+    (docs/algorithm.md, "Defaults", compares the two).
+    """
+    return dict(
+        gamma=0.9,
+        train_freq=1,
+        policy_delay=1,
+        horizon=1,
+        target_batch_size=0,
+        n_action_samples=0,
+        random_action_repeat=1,
+        target_policy_noise=0.0,
+        outcome_bound=False,
+        residual_noise=False,
+        explore_until_outcome=False,
+        policy_kwargs=dict(n_values=1, features_extractor_kwargs=dict(n_frequencies=0)),
+    )
+
+
 def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any] | None:
     """
     Read the ``data`` member of a saved model and raise a ``ValueError`` that says what to do when it cannot be

@@ -1,0 +1,25 @@
+import pytest
+import torch as th
+from helpers import ENV_ID, TINY
+
+from benchmarks import ablation
+
+
+@pytest.mark.parametrize(
+    "make_algorithm, kwargs",
+    [
+        (ablation.separate_special_loss_rfpg, {}),
+        (ablation.sampled_target_rfpg, {"horizon": 1}),
+        (ablation.best_target_rfpg, {"horizon": 3}),
+        (lambda: ablation.oracle_w_rfpg(ENV_ID), {"horizon": 3}),
+    ],
+)
+def test_ablation_variants_train(make_algorithm, kwargs):
+    model = make_algorithm()("MlpPolicy", ENV_ID, seed=0, **{**TINY, "n_action_samples": 4, **kwargs})
+    model.learn(200)
+    assert all(th.isfinite(param).all() for param in model.policy.parameters())
+
+
+def test_every_variant_builds_its_kwargs():
+    for variant in ablation.VARIANTS:
+        assert isinstance(ablation.variant_kwargs(variant), dict)
