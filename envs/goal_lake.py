@@ -16,7 +16,8 @@ class GoalFrozenLakeEnv(ContinuousFrozenLakeEnv):
     (SB3's ``HerReplayBuffer``). It follows Gymnasium-Robotics' ``GoalEnv`` convention: the observation is a dict of
     ``observation``, ``achieved_goal`` and ``desired_goal``, and ``compute_reward`` recomputes the reward of any
     batch of (achieved, desired) goals. The dynamics, the map, the slip and the starts are the
-    ``ContinuousFrozenLakeEnv``'s. RFPG's task stays that env: this one exists for the baselines.
+    ``ContinuousFrozenLakeEnv``'s. ``compute_state_quantity`` gives RFPG the w of any goal, and ``info["state_quantity"]``
+    the w of each step: with ``goal="random"`` it is a goal-conditioned task for RFPG too.
 
     ## Observation Space
 
@@ -77,6 +78,14 @@ class GoalFrozenLakeEnv(ContinuousFrozenLakeEnv):
         reached = np.all(np.floor(achieved_goal) == np.floor(desired_goal), axis=-1)
         in_hole = self.state_quantity(achieved_goal) == -1
         return np.where(reached, 1.0, np.where(in_hole, -1.0, 0.0)).astype(np.float32)
+
+    def compute_state_quantity(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """
+        The state quantity w of eq. 3 for any batch of goals, as RFPG's ``GoalStateQuantityReplayBuffer`` recomputes it
+        for relabelled goals: +1 in the desired goal's cell, -1 in a hole (whatever the goal), 0 elsewhere; the same
+        numbers as ``compute_reward``.
+        """
+        return self.compute_reward(achieved_goal, desired_goal, info)
 
     def _goal_observation(self) -> dict[str, np.ndarray]:
         position, desired_goal = self.position.astype(np.float32), self.desired_goal.astype(np.float32)

@@ -1,6 +1,7 @@
 import os
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
+from sb3_rfpg.goals import GoalStateQuantityReplayBuffer
 from sb3_rfpg.policies import RFPGPolicy
 from sb3_rfpg.rfpg import RFPG, paper_hyperparams
 from sb3_rfpg.wrappers import StateQuantityWrapper
@@ -12,6 +13,7 @@ with open(version_file) as file_handler:
 
 __all__ = [
     "RFPG",
+    "GoalStateQuantityReplayBuffer",
     "RFPGPolicy",
     "StateQuantityReplayBuffer",
     "StateQuantitySamples",

@@ -12,16 +12,30 @@ from stable_baselines3.td3.policies import Actor
 from torch import nn
 from torch.nn import functional as F
 
+from sb3_rfpg.goals import GOAL_KEYS, GoalLayout, is_goal_space
+
 NET_ARCH_KEYS = ("pi", "vf", "pn")
 
 
 def check_box_observation_space(observation_space: spaces.Space) -> None:
-    """:raises NotImplementedError: RFPG's prediction network predicts s' as a vector, so s must be a Box"""
+    """:raises NotImplementedError: RFPG's networks see a vector, so s must be a Box"""
     if not isinstance(observation_space, spaces.Box):
         raise NotImplementedError(
-            f"RFPG supports Box observation spaces only, got {type(observation_space).__name__}: the prediction network "
+            f"RFPG's networks see Box observations, got {type(observation_space).__name__}: the prediction network "
             "predicts s' as a vector. Flatten Dict observations with gymnasium.wrappers.FlattenObservation."
         )
+
+
+def check_observation_space(observation_space: spaces.Space) -> None:
+    """:raises NotImplementedError: for spaces other than a Box or a ``GoalEnv``'s Dict of Boxes"""
+    if isinstance(observation_space, spaces.Dict) and not is_goal_space(observation_space):
+        raise NotImplementedError(
+            f"RFPG supports Box observations and the Dict of a goal-conditioned env (the keys {GOAL_KEYS}, each a Box), "
+            f"got a Dict with the keys {sorted(observation_space.spaces)}. Flatten other Dict observations with "
+            "gymnasium.wrappers.FlattenObservation."
+        )
+    if not is_goal_space(observation_space):
+        check_box_observation_space(observation_space)
 
 
 def _box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
@@ -179,12 +193,15 @@ class PredictionNet(BaseModel):
     :param features_dim: number of features
     :param activation_fn: activation function
     :param normalize_images: whether to normalize images (unused for Box observations)
+    :param predicted_mask: 1.0 for each coordinate of s that P predicts, 0.0 for one that no step changes (the
+        desired goal of a goal-conditioned task); None: P predicts every coordinate
     """
 
     features_extractor: BaseFeaturesExtractor
     half_width: th.Tensor
     low: th.Tensor
     high: th.Tensor
+    predicted_mask: th.Tensor
 
     def __init__(
         self,
@@ -195,6 +212,7 @@ class PredictionNet(BaseModel):
         features_dim: int,
         activation_fn: type[nn.Module] = nn.ReLU,
         normalize_images: bool = True,
+        predicted_mask: np.ndarray | None = None,
     ):
         super().__init__(
             observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
@@ -205,6 +223,8 @@ class PredictionNet(BaseModel):
         self.register_buffer("half_width", th.as_tensor(half_width))
         self.register_buffer("low", th.as_tensor(np.asarray(observation_space.low, dtype=np.float32).ravel()))
         self.register_buffer("high", th.as_tensor(np.asarray(observation_space.high, dtype=np.float32).ravel()))
+        mask = np.ones(obs_dim, dtype=np.float32) if predicted_mask is None else np.asarray(predicted_mask, dtype=np.float32)
+        self.register_buffer("predicted_mask", th.as_tensor(mask))
         input_dim = features_dim + get_action_dim(action_space)
         self.delta_net = nn.Sequential(*create_mlp(input_dim, obs_dim, net_arch, activation_fn))
         self.special_net = nn.Sequential(*create_mlp(input_dim, 1, net_arch, activation_fn))
@@ -218,11 +238,11 @@ class PredictionNet(BaseModel):
         extracted once for both networks.
         """
         inputs = self._inputs(obs, actions)
-        return self.delta_net(inputs), self.special_net(inputs)
+        return self.delta_net(inputs) * self.predicted_mask, self.special_net(inputs)
 
     def predict_delta(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """:return: the predicted (s' - s) / half_width, shape (batch, obs_dim)"""
-        return self.delta_net(self._inputs(obs, actions))
+        return self.delta_net(self._inputs(obs, actions)) * self.predicted_mask
 
     def delta_target(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
         """:return: the label of eq. 7 in the units of ``predict_delta``, shape (batch, obs_dim)"""
@@ -295,7 +315,9 @@ class RFPGPolicy(BasePolicy):
     Policy class of RFPG: the action network A and its target, the state-value network G and its target,
     and the prediction network P.
 
-    :param observation_space: Observation space (a Box)
+    :param observation_space: Observation space: a Box, or the Dict of a goal-conditioned env (``observation``,
+        ``achieved_goal``, ``desired_goal``), whose parts every network sees as one flat vector (``GoalLayout``); P
+        predicts the next observation and achieved goal, and leaves the desired goal as it is
     :param action_space: Action space (a Box)
     :param lr_schedule: Learning rate schedule (could be constant)
     :param net_arch: hidden layer sizes of every network (a list), or one list per network in a dict
@@ -335,7 +357,7 @@ class RFPGPolicy(BasePolicy):
         n_values: int = 2,
         observation_bounds: tuple[float, float] | None = None,
     ):
-        check_box_observation_space(observation_space)
+        check_observation_space(observation_space)
         if optimizer_kwargs is None:
             optimizer_kwargs = {}
             # The fused Adam kernel steps all of a network's parameters at once: with small networks the optimizer
@@ -365,11 +387,14 @@ class RFPGPolicy(BasePolicy):
         self.activation_fn = activation_fn
         self.n_values = n_values
         self.observation_bounds = observation_bounds
+        # The flat vector that the networks see, from a goal env's Dict
+        self.goal_layout = GoalLayout(observation_space) if isinstance(observation_space, spaces.Dict) else None
+        flat_space = observation_space if self.goal_layout is None else self.goal_layout.flat_space
         # The space the networks normalise with and the prediction network clips to
-        self.network_observation_space = observation_space
+        self.network_observation_space = flat_space
         if observation_bounds is not None:
             low, high = observation_bounds
-            self.network_observation_space = spaces.Box(low, high, shape=observation_space.shape, dtype=np.float32)
+            self.network_observation_space = spaces.Box(low, high, shape=flat_space.shape, dtype=np.float32)
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
@@ -412,7 +437,8 @@ class RFPGPolicy(BasePolicy):
         return ValueNet(**self._net_kwargs("vf"), n_values=self.n_values).to(self.device)
 
     def make_predictor(self) -> PredictionNet:
-        return PredictionNet(**self._net_kwargs("pn")).to(self.device)
+        mask = None if self.goal_layout is None else self.goal_layout.predicted_mask()
+        return PredictionNet(**self._net_kwargs("pn"), predicted_mask=mask).to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -436,6 +462,9 @@ class RFPGPolicy(BasePolicy):
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         # The action network is deterministic; exploration (eps-greedy, action noise) is added by the algorithm
+        if isinstance(observation, dict):
+            assert self.goal_layout is not None
+            observation = self.goal_layout.flatten(observation)
         return self.actor(observation)
 
     def set_training_mode(self, mode: bool) -> None:
@@ -446,3 +475,4 @@ class RFPGPolicy(BasePolicy):
 
 
 MlpPolicy = RFPGPolicy
+MultiInputPolicy = RFPGPolicy

@@ -2,7 +2,7 @@ import io
 import json
 import pathlib
 import zipfile
-from typing import Any, ClassVar, NamedTuple, TypeVar
+from typing import Any, ClassVar, NamedTuple, TypeVar, cast
 
 import numpy as np
 import torch as th
@@ -18,13 +18,15 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
+from sb3_rfpg.goals import GoalStateQuantityReplayBuffer, is_goal_space
 from sb3_rfpg.policies import (
     Actor,
     MlpPolicy,
+    MultiInputPolicy,
     PredictionNet,
     RFPGPolicy,
     ValueNet,
-    check_box_observation_space,
+    check_observation_space,
 )
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
@@ -232,9 +234,15 @@ class RFPG(OffPolicyAlgorithm):
         gradient only follows the networks' initialisation, which steers A to wherever that happens to peak instead
         of exploring (a car parked in MountainCar's valley). ``exploration_rate`` applies from then on
         (docs/algorithm.md, "Exploration")
-    :param replay_buffer_class: Replay buffer class to use; it must store the state quantity
-        (a subclass of ``StateQuantityReplayBuffer``, the default)
-    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
+    :param imagined_goal_w: on a goal-conditioned task, read the w of each imagined state from the achieved goal that
+        P predicts (the env's ``compute_state_quantity``) and end the imagined episode where it is not 0, with that w;
+        Ŵ and G still see what it does not (a failure the goals cannot tell, a time limit). False: Ŵ and G alone, as on
+        Box tasks. Unused on Box tasks
+    :param replay_buffer_class: Replay buffer class to use; it must store the state quantity: a subclass of
+        ``StateQuantityReplayBuffer`` (the default for Box observations) or, for a goal-conditioned task, of
+        ``GoalStateQuantityReplayBuffer`` (the default for its Dict observations, which relabels goals)
+    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation, e.g.
+        ``dict(n_sampled_goal=4, goal_selection_strategy="future")`` for ``GoalStateQuantityReplayBuffer``
     :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer
         at a cost of more complexity.
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
@@ -252,6 +260,7 @@ class RFPG(OffPolicyAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
         "MlpPolicy": MlpPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
     }
     policy: RFPGPolicy
     actor: Actor
@@ -286,6 +295,7 @@ class RFPG(OffPolicyAlgorithm):
         outcome_bound: bool = True,
         residual_noise: bool = True,
         explore_until_outcome: bool = True,
+        imagined_goal_w: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -297,9 +307,7 @@ class RFPG(OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ):
-        if replay_buffer_class is None:
-            replay_buffer_class = StateQuantityReplayBuffer
-        if not issubclass(replay_buffer_class, StateQuantityReplayBuffer):
+        if replay_buffer_class is not None and not issubclass(replay_buffer_class, StateQuantityReplayBuffer):
             raise ValueError(
                 f"RFPG learns from the state quantity, not the reward: replay_buffer_class must be a subclass of "
                 f"sb3_rfpg.StateQuantityReplayBuffer, got {replay_buffer_class.__name__}"
@@ -352,6 +360,7 @@ class RFPG(OffPolicyAlgorithm):
         self.outcome_bound = outcome_bound
         self.residual_noise = residual_noise
         self.explore_until_outcome = explore_until_outcome
+        self.imagined_goal_w = imagined_goal_w
         # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
         self._outcome_known = False
         # The random action each env holds, and for how many more steps
@@ -364,7 +373,7 @@ class RFPG(OffPolicyAlgorithm):
     @staticmethod
     def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:
         vec_env = OffPolicyAlgorithm._wrap_env(env, verbose, monitor_wrapper)
-        check_box_observation_space(vec_env.observation_space)
+        check_observation_space(vec_env.observation_space)
         return vec_env
 
     def _setup_model(self) -> None:
@@ -374,6 +383,27 @@ class RFPG(OffPolicyAlgorithm):
             # policy_kwargs is the caller's dict)
             bounds = (-vec_normalize.clip_obs, vec_normalize.clip_obs)
             self.policy_kwargs = {"observation_bounds": bounds, **self.policy_kwargs}
+        goal_task = is_goal_space(self.observation_space)
+        if self.replay_buffer_class is None:
+            self.replay_buffer_class = GoalStateQuantityReplayBuffer if goal_task else StateQuantityReplayBuffer
+        if goal_task != issubclass(self.replay_buffer_class, GoalStateQuantityReplayBuffer):
+            raise ValueError(
+                "A goal-conditioned task (Dict observations) needs a subclass of sb3_rfpg.GoalStateQuantityReplayBuffer, "
+                "and a Box task another StateQuantityReplayBuffer: "
+                f"got {self.replay_buffer_class.__name__} for {type(self.observation_space).__name__} observations"
+            )
+        if goal_task and self.replay_buffer is None:
+            # The buffer recomputes w of relabelled goals with the env (SB3's HerReplayBuffer takes it the same way)
+            self.replay_buffer = self.replay_buffer_class(  # type: ignore[call-arg]
+                self.buffer_size,
+                self.observation_space,
+                self.action_space,
+                env=self.env,
+                device=self.device,
+                n_envs=self.n_envs,
+                optimize_memory_usage=self.optimize_memory_usage,
+                **self.replay_buffer_kwargs,
+            )
         super()._setup_model()
         self._create_aliases()
         self.exploration_schedule = FloatSchedule(self.exploration_rate)
@@ -408,6 +438,9 @@ class RFPG(OffPolicyAlgorithm):
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
         if not self._outcome_known:
             self._outcome_known = bool((read_state_quantities(infos) != 0).any())
+            # Relabelled goals make targets of every complete episode
+            if isinstance(replay_buffer, GoalStateQuantityReplayBuffer) and replay_buffer.relabels:
+                self._outcome_known = bool(dones.any())
 
     def _sample_action(
         self,
@@ -500,7 +533,29 @@ class RFPG(OffPolicyAlgorithm):
         states, end_probabilities = self._imagine(observations, residuals)
         # G-target of every imagined state in one batched pass: (horizon, batch, 1)
         values = self.value_net_target(states.flatten(end_dim=1)).min(dim=1, keepdim=True).values
-        return imagined_value(values.reshape(self.horizon, -1, 1), end_probabilities, self.gamma)
+        values = values.reshape(self.horizon, -1, 1)
+        if self.imagined_goal_w and isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer):
+            # The imagined episode ends where the predicted achieved goal makes w != 0, and is worth that w there
+            w = self._imagined_state_quantities(states)
+            reached = w != 0
+            values = th.where(reached, w, values)
+            end_probabilities = th.maximum(end_probabilities, reached[:-1].float())
+        return imagined_value(values, end_probabilities, self.gamma)
+
+    def _imagined_state_quantities(self, states: th.Tensor) -> th.Tensor:
+        """
+        w of imagined goal-conditioned states from their achieved and desired goals (the env's
+        ``compute_state_quantity``), in the shape of ``states`` with one column.
+        """
+        buffer = self.replay_buffer
+        assert isinstance(buffer, GoalStateQuantityReplayBuffer)
+        layout = buffer.layout
+        flat = states.reshape(-1, states.shape[-1]).cpu().numpy()
+        if self._vec_normalize_env is not None:
+            # compute_state_quantity reads goals in the env's own units
+            flat = layout.flatten(cast(dict[str, np.ndarray], self._vec_normalize_env.unnormalize_obs(layout.unflatten(flat))))
+        w = buffer.compute_state_quantities(flat[:, layout.achieved], flat[:, layout.desired])
+        return th.as_tensor(w, device=states.device).reshape(*states.shape[:-1], 1)
 
     @staticmethod
     def _special_mask(samples: StateQuantitySamples) -> th.Tensor:
@@ -652,6 +707,16 @@ class RFPG(OffPolicyAlgorithm):
             force_reset=force_reset,
             **kwargs,
         )
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        super().set_env(env, force_reset=force_reset)
+        if isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer):
+            self.replay_buffer.set_env(self.env)  # type: ignore[arg-type]
+
+    def load_replay_buffer(self, path: str | pathlib.Path | io.BufferedIOBase, truncate_last_traj: bool = True) -> None:
+        super().load_replay_buffer(path, truncate_last_traj)
+        if isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer) and self.env is not None:
+            self.replay_buffer.set_env(self.env)
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "actor_target", "value_net", "value_net_target", "predictor"]
