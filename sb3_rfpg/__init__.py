@@ -4,7 +4,7 @@ from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer
 from sb3_rfpg.policies import RFPGPolicy
 from sb3_rfpg.rfpg import RFPG, paper_hyperparams
-from sb3_rfpg.wrappers import StateQuantityWrapper
+from sb3_rfpg.wrappers import GoalStateQuantityWrapper, StateQuantityWrapper
 
 # Read the version from a single source
 version_file = os.path.join(os.path.dirname(__file__), "version.txt")
@@ -14,6 +14,7 @@ with open(version_file) as file_handler:
 __all__ = [
     "RFPG",
     "GoalStateQuantityReplayBuffer",
+    "GoalStateQuantityWrapper",
     "RFPGPolicy",
     "StateQuantityReplayBuffer",
     "StateQuantitySamples",

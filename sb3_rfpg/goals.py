@@ -237,8 +237,10 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
         chosen = np.random.choice(complete, size=batch_size, replace=True)
         batch_inds, env_indices = chosen // self.n_envs, chosen % self.n_envs
         n_relabelled = int(self.relabel_ratio * batch_size)
-        relabelled = self._relabelled_samples(batch_inds[:n_relabelled], env_indices[:n_relabelled], None, env)
         real = self._get_samples(batch_inds[n_relabelled:], env=env, env_indices=env_indices[n_relabelled:])
+        if n_relabelled == 0:
+            return real
+        relabelled = self._relabelled_samples(batch_inds[:n_relabelled], env_indices[:n_relabelled], None, env)
         return StateQuantitySamples(*(th.cat(pair) for pair in zip(relabelled, real, strict=True)))
 
     def sample_targets(self, batch_size: int, env: VecNormalize | None = None) -> StateQuantitySamples | None:
