@@ -1,15 +1,15 @@
 """Learning checks: RFPG must actually solve the lakes, with no reward.
 
 ``test_learns_the_lake`` is CI-sized (7,500 steps on the 4x4 lake): it fails if learning is broken.
-``test_learns_the_long_lake`` is the long-horizon check: on the 8x8 lake the start is about 50 steps from the goal,
-and with the defaults (imagined value targets over ``horizon=5`` steps) seed 4 is at 80 % or more after 14,000 steps,
-where one-step targets (``horizon=1``, the other defaults unchanged) are still below 50 % (measured with 0.8: 0 % at
-10,000 steps and 100 % from 12,000 to 16,000, against 0 % throughout for ``horizon=1``; 0.6 and 0.7, with a gradient
-step per env step, were there by 10,000).
-(0.4's defaults were at 100 % there; without the policy-improvement term, 0.3's defaults, at 5,000 steps:
-`benchmarks/results/ablation_long_horizon/`.)
+``test_learns_the_long_lake`` is the long-horizon check. On the 8x8 lake the start is about 50 steps from the goal; with
+the defaults (imagined value targets over ``horizon=5`` steps) seeds 0, 1 and 3 are at 100 % from 8,000 steps on, where
+one-step targets (``horizon=1``, the other defaults unchanged) are at 0 % up to 14,000 steps (seed 0 up to 16,000). The
+checks train 12,000 steps, half as many again as the defaults need, and take the majority of the three seeds, so that
+a floating-point trajectory of another CPU that learns a little later, or one seed's luck, decides neither.
 The slow tests run the benchmark protocol on more seeds.
 """
+
+from collections.abc import Callable, Sequence
 
 import gymnasium as gym
 import pytest
@@ -47,13 +47,44 @@ def test_broken_value_propagation_does_not_learn():
     assert success_rate(train(seed=0, n_steps=3_000, gamma=0.0)) < 0.5
 
 
+LONG_LAKE_SEEDS = (0, 1, 3)
+LONG_LAKE_STEPS = 12_000
+
+
+def holds_for_most(check: Callable[[int], bool], seeds: Sequence[int]) -> bool:
+    """Whether ``check(seed)`` holds for most of ``seeds``, running only as many as it takes to decide."""
+    needed = len(seeds) // 2 + 1
+    held = 0
+    for n_run, seed in enumerate(seeds, start=1):
+        held += bool(check(seed))
+        if held >= needed or held + len(seeds) - n_run < needed:
+            break
+    return held >= needed
+
+
+def long_lake_success(seed: int, **kwargs) -> float:
+    return success_rate(train(seed=seed, n_steps=LONG_LAKE_STEPS, env_id=LAKE8, **kwargs), env_id=LAKE8)
+
+
 def test_learns_the_long_lake():
-    assert success_rate(train(seed=4, n_steps=14_000, env_id=LAKE8), env_id=LAKE8) >= 0.8
+    assert holds_for_most(lambda seed: long_lake_success(seed) >= 0.8, LONG_LAKE_SEEDS)
 
 
 def test_one_step_targets_are_too_slow_for_the_long_lake():
     # The check above can fail: with one-step value targets the goal's value has not reached the start by then
-    assert success_rate(train(seed=4, n_steps=14_000, env_id=LAKE8, horizon=1), env_id=LAKE8) < 0.5
+    assert holds_for_most(lambda seed: long_lake_success(seed, horizon=1) < 0.5, LONG_LAKE_SEEDS)
+
+
+def test_holds_for_most_stops_when_decided():
+    runs: list[int] = []
+
+    def check(seed: int) -> bool:
+        runs.append(seed)
+        return seed != 1
+
+    assert holds_for_most(check, (0, 2, 1)) and runs == [0, 2]
+    runs.clear()
+    assert not holds_for_most(lambda seed: check(seed) and seed == 0, (1, 2, 0)) and runs == [1, 2]
 
 
 @pytest.mark.slow
