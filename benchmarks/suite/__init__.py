@@ -3,11 +3,12 @@ The benchmark suites: algorithms x env ids x seeds through the zoo entry point `
 
 Run them with ``python -m benchmarks.suite`` (``cli.py`` lists the suites). The modules, by job:
 
-- ``registry``: what is benchmarked: the env ids and tasks, the algorithms and their configs, the suites;
+- ``registry``: what is benchmarked: the env ids and tasks, the algorithms and their configs, the suites and their runs;
 - ``runner``: how it runs: one Ray task per run (a subprocess of the zoo), on a local Ray or a cluster, resumable;
-- ``results``: reading a finished run's evaluations and Monitor log, and its committed record;
+- ``results``: reading a run's folder (whether it finished, the zoo's evaluations and Monitor log) and its committed
+  record, and collecting the records of a suite;
 - ``statistics``: rliable's interquartile mean and bootstrap CIs over seeds;
-- ``plots``: learning curves and RFPG's value maps;
+- ``plots``: the figures: learning curves, RFPG's value maps, the reward designs and the performance profiles;
 - ``report``: ``summary.md``, with its summary, per-seed and aggregate tables;
 - ``cli``: the command line.
 """
@@ -30,12 +31,16 @@ from benchmarks.suite.registry import (
     SUITES,
     TASKS,
     Algorithm,
+    Run,
     Suite,
     Task,
+    config_hash,
+    plan,
     random_lake,
 )
 from benchmarks.suite.report import aggregate_rows, diagnosis_rows, report, summary_rows
 from benchmarks.suite.results import (
+    is_done,
     load_evaluations,
     load_record,
     recorded,
@@ -44,7 +49,7 @@ from benchmarks.suite.results import (
     steps_to_success,
     training_success,
 )
-from benchmarks.suite.runner import Run, config_hash, execute, is_done, plan
+from benchmarks.suite.runner import execute
 from benchmarks.suite.statistics import iqm_with_ci
 
 __all__ = [

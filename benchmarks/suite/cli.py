@@ -32,10 +32,10 @@ import os
 import sys
 from pathlib import Path
 
-from benchmarks.suite.registry import RESULTS, SUITES
+from benchmarks.suite.registry import RESULTS, SUITES, plan
 from benchmarks.suite.report import report
-from benchmarks.suite.results import recorded
-from benchmarks.suite.runner import copy_finished, execute, is_done, plan
+from benchmarks.suite.results import is_done, recorded
+from benchmarks.suite.runner import copy_finished, execute
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,17 +1,26 @@
-"""The suite's figures: learning curves, and the value maps of RFPG's G with the prediction error of its P."""
+"""
+The report's figures: learning curves, the value maps of RFPG's G with the prediction error of its P, the success per
+reward design and rliable's performance profiles. ``plot_figures`` draws those of a suite.
+"""
 
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks.suite.registry import ALGORITHMS, LAKES, MAX_PLOT_COLUMNS, MAX_VALUE_MAPS
-from benchmarks.suite.results import evaluation_curves
-from benchmarks.suite.runner import Run, zoo_folder
+from benchmarks.suite.registry import ALGORITHMS, LAKES, MAX_PLOT_COLUMNS, MAX_VALUE_MAPS, Run, Suite
+from benchmarks.suite.results import (
+    Results,
+    evaluation_curves,
+    final_scores,
+    finished_env_ids,
+    is_done,
+    reward_design_scores,
+    zoo_folder,
+)
+from benchmarks.suite.statistics import performance_profiles_with_ci
 
 
-def plot_learning_curves(
-    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], path: Path, lakes: bool = True
-) -> None:
+def plot_learning_curves(results: Results, path: Path, lakes: bool = True) -> None:
     """
     Success rate and average return against env steps: the mean over seeds and its 95 % t-interval.
 
@@ -23,7 +32,7 @@ def plot_learning_curves(
     import matplotlib.pyplot as plt
     from scipy import stats
 
-    env_ids = list(dict.fromkeys(env_id for _, env_id in results))
+    env_ids = finished_env_ids(results)
     # One column per env, at most MAX_PLOT_COLUMNS to a row of (success, return) panels
     n_cols = min(len(env_ids), MAX_PLOT_COLUMNS)
     n_blocks = -(-len(env_ids) // n_cols)
@@ -121,7 +130,7 @@ def _load_rfpg_and_lake(run: Run, output: Path):
     return model, gym.make(run.gym_id, **run.env_kwargs).unwrapped
 
 
-def plot_value_maps(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path, path: Path) -> bool:
+def plot_value_maps(results: Results, output: Path, path: Path) -> bool:
     """RFPG's G over each lake and its prediction network's error, for the first seed. False without RFPG on a lake."""
     import matplotlib
 
@@ -151,9 +160,7 @@ def plot_value_maps(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.
     return True
 
 
-def plot_value_maps_per_seed(
-    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], output: Path, path: Path
-) -> bool:
+def plot_value_maps_per_seed(results: Results, output: Path, path: Path) -> bool:
     """G of every RFPG run on a lake, one panel per (lake, seed), titled with its final success. False if none."""
     import matplotlib
 
@@ -244,3 +251,41 @@ def plot_performance_profiles(
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
+
+
+def plot_figures(suite: Suite, results: Results, output: Path, lakes: bool) -> list[tuple[str, str]]:
+    """
+    Draw the report's figures of a suite into ``output``.
+
+    The value maps need RFPG's trained models, which are in the zoo's logs: where a run's logs are not here, the figures
+    drawn when they were (from the same runs, which their records stand for) are kept.
+
+    :param lakes: every env of the suite is a lake: label the learning curves with the fixed start and r = w
+    :return: the file name and the caption of each figure that the report shows, drawn now or kept
+    """
+    if not results:
+        return []
+    designs = reward_design_scores(suite, results)
+    if designs is not None:
+        success, rfpg = designs
+        plot_reward_designs(success, rfpg or None, output / "reward_designs.png")
+    plot_learning_curves(results, output / "learning_curves.png", lakes)
+    figures = [("learning_curves.png", "learning curves")]
+    rfpg_lake_runs = [run for (key, _), runs in results.items() if key == "rfpg" for run, _ in runs if run.gym_id in LAKES]
+    maps_drawable = all(is_done(run, output) for run in rfpg_lake_runs)
+    for name, plot, caption in (
+        ("value_map.png", plot_value_maps, "RFPG value and prediction error"),
+        ("value_maps_per_seed.png", plot_value_maps_per_seed, "RFPG value per seed"),
+    ):
+        drawn = plot(results, output, output / name) if maps_drawable else (output / name).is_file()
+        if drawn:
+            figures.append((name, caption))
+    if (output / "reward_designs.png").is_file() and suite.reward_designs:
+        figures.append(("reward_designs.png", "success per reward design"))
+    scores = final_scores(results, finished_env_ids(results))
+    if len(scores) > 1:
+        taus = np.linspace(0, 100, 101)
+        profiles, cis = performance_profiles_with_ci({ALGORITHMS[key].label: s for key, s in scores.items()}, taus)
+        plot_performance_profiles(profiles, cis, taus, output / "performance_profile.png")
+        figures.append(("performance_profile.png", "performance profiles"))
+    return figures

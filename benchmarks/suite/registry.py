@@ -1,8 +1,15 @@
-"""What is benchmarked: the env ids and tasks, the algorithms (a zoo algorithm with a config file) and the suites."""
+"""What is benchmarked: the env ids and tasks, the algorithms (a zoo algorithm with a config file), the suites, their runs."""
 
-from dataclasses import dataclass, field
+import hashlib
+import json
+import sys
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
+
+import yaml
+
+from benchmarks.zoo import HYPERPARAMS
 
 ROOT = Path(__file__).parent.parent.parent
 RESULTS = Path(__file__).parent.parent / "results"
@@ -251,3 +258,113 @@ SUITES = {
         hyperparams={"learning_starts": "100"},
     ),
 }
+
+
+def _zoo_kwargs(kwargs: dict[str, Any]) -> list[str]:
+    """Env kwargs in the zoo's command-line syntax, ``key:python-expression``."""
+    return [f"{key}:{value!r}" for key, value in kwargs.items()]
+
+
+@dataclass(frozen=True)
+class Run:
+    key: str
+    env_id: str
+    seed: int
+    n_timesteps: int
+    eval_freq: int
+    eval_episodes: int
+    hyperparams: dict[str, str]
+    config_hash: str
+
+    @property
+    def algorithm(self) -> Algorithm:
+        return ALGORITHMS[self.key]
+
+    @property
+    def name(self) -> str:
+        return f"{self.key} {self.env_id} seed {self.seed}"
+
+    @property
+    def gym_id(self) -> str:
+        """The registered env id: ``env_id`` itself or the id of the task it names (its goal lake for HER entries)"""
+        return self.algorithm.gym_id(self.env_id)
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """The training env's kwargs: the config's, with the task's on top"""
+        entry = yaml.safe_load((HYPERPARAMS / self.algorithm.conf).read_text())[self.gym_id]
+        return {**entry.get("env_kwargs", {}), **(TASKS[self.env_id].env_kwargs if self.env_id in TASKS else {})}
+
+    @property
+    def eval_env_kwargs(self) -> dict[str, Any]:
+        """The evaluation env's kwargs on a lake: the task's map, from the fixed start, with the sparse reward r = w"""
+        return {**(TASKS[self.env_id].env_kwargs if self.env_id in TASKS else {}), "start": "fixed"}
+
+    def folder(self, output: Path) -> Path:
+        return output / "runs" / self.key / self.env_id / f"seed_{self.seed}"
+
+    def command(self, output: Path) -> list[str]:
+        command = [
+            sys.executable,
+            "-m",
+            "benchmarks.train",
+            "--algo",
+            self.algorithm.algo,
+            "--env",
+            self.gym_id,
+            "-conf",
+            str(HYPERPARAMS / self.algorithm.conf),
+            "--seed",
+            str(self.seed),
+            "-n",
+            str(self.n_timesteps),
+            "--eval-freq",
+            str(self.eval_freq),
+            "--eval-episodes",
+            str(self.eval_episodes),
+            "--num-threads",
+            "1",
+            "--device",
+            "cpu",
+            "-f",
+            str(self.folder(output)),
+        ]
+        if self.env_id in TASKS:
+            command += ["--env-kwargs", *_zoo_kwargs(self.env_kwargs)]
+        if self.gym_id in LAKES:
+            command += ["--eval-env-kwargs", *_zoo_kwargs(self.eval_env_kwargs)]
+        params = dict(self.hyperparams)
+        if self.gym_id in LAKES:
+            params.setdefault("monitor_kwargs", LAKE_MONITOR_KWARGS)
+        if params:
+            command += ["-params", *(f"{key}:{value}" for key, value in params.items())]
+        return command
+
+
+def config_hash(algorithm: Algorithm, env_id: str) -> str:
+    """A digest of the config entry (and the task) a run uses, so that editing either makes the run go again."""
+    entry = yaml.safe_load((HYPERPARAMS / algorithm.conf).read_text())[algorithm.gym_id(env_id)]
+    if env_id in TASKS:
+        entry = {**entry, "task": asdict(TASKS[env_id])}
+    return hashlib.sha256(json.dumps(entry, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def plan(suite: Suite, n_timesteps: int | None = None, seeds: tuple[int, ...] | None = None) -> list[Run]:
+    runs = []
+    for key in suite.algorithms:
+        for env_id in suite.env_ids:
+            steps = n_timesteps or suite.n_timesteps[env_id]
+            for seed in seeds or suite.seeds:
+                runs.append(
+                    Run(
+                        key,
+                        env_id,
+                        seed,
+                        steps,
+                        max(steps // suite.n_evaluations, 1),
+                        suite.eval_episodes,
+                        {**suite.hyperparams, **ALGORITHMS[key].params},
+                        config_hash(ALGORITHMS[key], env_id),
+                    )
+                )
+    return runs

@@ -6,20 +6,24 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.suite.plots import (
-    plot_learning_curves,
-    plot_performance_profiles,
-    plot_reward_designs,
-    plot_value_maps,
-    plot_value_maps_per_seed,
+from benchmarks.suite.plots import plot_figures
+from benchmarks.suite.registry import ALGORITHMS, BOOTSTRAP_REPS, LAKES, SUCCESS_THRESHOLD, Run, Suite
+from benchmarks.suite.results import (
+    Results,
+    collect_records,
+    evaluation_curves,
+    final_scores,
+    final_success,
+    finished_env_ids,
+    is_done,
+    reward_design_scores,
+    save_record,
+    steps_to_success,
 )
-from benchmarks.suite.registry import ALGORITHMS, BOOTSTRAP_REPS, LAKES, SUCCESS_THRESHOLD, Suite
-from benchmarks.suite.results import evaluation_curves, load_record, run_record, save_record, steps_to_success
-from benchmarks.suite.runner import Run, is_done
-from benchmarks.suite.statistics import iqm_with_ci, performance_profiles_with_ci, probability_of_improvement_with_ci
+from benchmarks.suite.statistics import iqm_with_ci, probability_of_improvement_with_ci
 
 
-def summary_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]]) -> list[str]:
+def summary_rows(results: Results) -> list[str]:
     rows = []
     for (key, env_id), runs in results.items():
         evaluations = [evaluation for _, evaluation in runs]
@@ -41,7 +45,7 @@ def summary_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.nda
     return rows
 
 
-def diagnosis_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]]) -> list[str]:
+def diagnosis_rows(results: Results) -> list[str]:
     """
     Per run on a lake: the final success, where the last evaluation's episodes ended (the eval env's return r = w
     is +1 at the goal, -1 in a hole and 0 at the time limit) and how often the training episodes reached the goal.
@@ -62,22 +66,7 @@ def diagnosis_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.n
     return rows
 
 
-def final_scores(
-    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]
-) -> dict[str, np.ndarray]:
-    """The final success (%) per algorithm that finished every env with the same seeds, (n_seeds, n_envs)."""
-    scores = {}
-    for key in dict.fromkeys(key for key, _ in results):
-        per_env = [results.get((key, env_id)) for env_id in env_ids]
-        if any(runs is None for runs in per_env) or len({len(runs) for runs in per_env if runs}) != 1:
-            continue
-        scores[key] = np.array(
-            [[100 * evaluation["success_rate"][-1] for _, evaluation in runs] for runs in per_env if runs]
-        ).T
-    return scores
-
-
-def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]) -> list[str]:
+def aggregate_rows(results: Results, env_ids: list[str]) -> list[str]:
     """IQM of the final success over every env and seed, per algorithm (envs with the same seeds only)."""
     rows = []
     for key, scores in final_scores(results, env_ids).items():
@@ -86,15 +75,14 @@ def aggregate_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.n
     return rows
 
 
-def improvement_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]], env_ids: list[str]) -> list[str]:
+def improvement_rows(results: Results, env_ids: list[str]) -> list[str]:
     """P(RFPG > X) on the final success, over the envs that RFPG and X both finished, for every other algorithm X."""
     if not any(key == "rfpg" for key, _ in results):
         return []
 
     def scores(key: str, tasks: list[str]) -> np.ndarray:
         # Stratified by task: (n_seeds, n_tasks), with as many seeds on every task
-        finals = [[100 * evaluation["success_rate"][-1] for _, evaluation in results[(key, env_id)]] for env_id in tasks]
-        return np.array(finals).T
+        return np.array([final_success(results[(key, env_id)]) for env_id in tasks]).T
 
     rows = []
     for key in dict.fromkeys(key for key, _ in results):
@@ -108,43 +96,25 @@ def improvement_rows(results: dict[tuple[str, str], list[tuple[Run, dict[str, np
     return rows
 
 
-def report(
+def _introduction(
     suite_name: str,
     suite: Suite,
     runs: list[Run],
-    output: Path,
+    results: Results,
+    n_recorded: int,
+    lakes: bool,
     jobs: int,
-    command: str | None = None,
-    address: str | None = None,
-) -> str:
-    """
-    Write the CSVs, the figures and ``summary.md`` from the finished runs; returns the summary.
-
-    :param jobs: the runs at a time of the local Ray
-    :param address: the Ray cluster that ran the suite, in place of ``jobs``; None for a local Ray
-    """
+    command: str | None,
+    address: str | None,
+) -> list[str]:
+    """What wrote the report and on what, how the runs train and are evaluated, and the summary table."""
     import gymnasium
     import rl_zoo3
     import stable_baselines3
     import torch as th
 
-    # A finished run's record from its logs, or, where its logs are not here, its committed record
-    results: dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]] = {}
-    n_recorded = 0
-    for run in runs:
-        if is_done(run, output):
-            record = run_record(run, output)
-            save_record(run, output, record)
-        else:
-            record = load_record(run, output)
-            if record is None:
-                continue
-            n_recorded += 1
-        results.setdefault((run.key, run.env_id), []).append((run, record))
-
     example = runs[0]
-    lakes = all(run.gym_id in LAKES for run in runs)
-    lines = [
+    return [
         f"# Benchmark suite `{suite_name}`",
         "",
         f"Written by `{command or f'python -m benchmarks.suite --suite {suite_name}'}` "
@@ -186,101 +156,160 @@ def report(
         "|---|---|---|---|---|---|---|---|---|",
         *summary_rows(results),
     ]
-    env_ids = list(dict.fromkeys(env_id for _, env_id in results))
-    if len(env_ids) > 1:
-        lines += [
-            "",
-            f"## IQM of the final success over all {'lakes' if lakes else 'envs'} and seeds",
-            "",
-            "| algo | envs | seeds | IQM success (%) [95 % CI] |",
-            "|---|---|---|---|",
-            *aggregate_rows(results, env_ids),
-        ]
+
+
+def _aggregate_section(results: Results, env_ids: list[str], lakes: bool) -> list[str]:
+    if len(env_ids) <= 1:
+        return []
+    return [
+        "",
+        f"## IQM of the final success over all {'lakes' if lakes else 'envs'} and seeds",
+        "",
+        "| algo | envs | seeds | IQM success (%) [95 % CI] |",
+        "|---|---|---|---|",
+        *aggregate_rows(results, env_ids),
+    ]
+
+
+def _improvement_section(results: Results, env_ids: list[str]) -> list[str]:
     improvement = improvement_rows(results, env_ids)
-    if improvement:
-        lines += [
-            "",
-            "## Probability of improvement",
-            "",
-            "P(RFPG > X): the probability that a run of RFPG ends with a higher success than a run of X on the same "
-            "env (ties count half), averaged over the envs, with a 95 % stratified bootstrap CI (rliable's "
-            f"`probability_of_improvement`, {BOOTSTRAP_REPS} resamples). 0.5 is level; above 0.5 RFPG is ahead.",
-            "",
-            "| X | envs | P(RFPG > X) [95 % CI] |",
-            "|---|---|---|",
-            *improvement,
-        ]
-    designs = {
-        ALGORITHMS[key].label: [100 * evaluation["success_rate"][-1] for _, evaluation in runs]
-        for (key, _), runs in results.items()
-        if key != "rfpg"
-    }
-    rfpg_runs = results.get(("rfpg", env_ids[0]), []) if env_ids else []
-    rfpg = [100 * evaluation["success_rate"][-1] for _, evaluation in rfpg_runs]
-    if suite.reward_designs and len(env_ids) == 1 and designs:
-        means = {label: float(np.mean(values)) for label, values in designs.items()}
-        best, worst = max(means, key=means.__getitem__), min(means, key=means.__getitem__)
-        lines += [
-            "",
-            "## Sensitivity to the reward design",
-            "",
-            "The final success of each reward design, per seed, and how far it moves with the design: a choice that "
-            "RFPG, which reads no reward, never has to make.",
-            "",
-            "| design | success per seed (%) | mean (%) |",
-            "|---|---|---|",
-            *(f"| {label} | {', '.join(f'{v:.0f}' for v in runs)} | {means[label]:.0f} |" for label, runs in designs.items()),
-            "",
-            f"Best: {best} ({means[best]:.0f} %); worst: {worst} ({means[worst]:.0f} %); spread of the means: "
-            f"{means[best] - means[worst]:.0f} points"
-            + (f". RFPG, with no reward: {', '.join(f'{v:.0f}' for v in rfpg)} % ({np.mean(rfpg):.0f} %)." if rfpg else "."),
-        ]
-        plot_reward_designs(designs, rfpg or None, output / "reward_designs.png")
+    if not improvement:
+        return []
+    return [
+        "",
+        "## Probability of improvement",
+        "",
+        "P(RFPG > X): the probability that a run of RFPG ends with a higher success than a run of X on the same "
+        "env (ties count half), averaged over the envs, with a 95 % stratified bootstrap CI (rliable's "
+        f"`probability_of_improvement`, {BOOTSTRAP_REPS} resamples). 0.5 is level; above 0.5 RFPG is ahead.",
+        "",
+        "| X | envs | P(RFPG > X) [95 % CI] |",
+        "|---|---|---|",
+        *improvement,
+    ]
+
+
+def _reward_design_section(suite: Suite, results: Results) -> list[str]:
+    """Each reward design's final success, the best, the worst and the spread of their means, against RFPG's."""
+    scores = reward_design_scores(suite, results)
+    if scores is None:
+        return []
+    designs, rfpg = scores
+    means = {label: float(np.mean(values)) for label, values in designs.items()}
+    best, worst = max(means, key=means.__getitem__), min(means, key=means.__getitem__)
+    return [
+        "",
+        "## Sensitivity to the reward design",
+        "",
+        "The final success of each reward design, per seed, and how far it moves with the design: a choice that "
+        "RFPG, which reads no reward, never has to make.",
+        "",
+        "| design | success per seed (%) | mean (%) |",
+        "|---|---|---|",
+        *(f"| {label} | {', '.join(f'{v:.0f}' for v in runs)} | {means[label]:.0f} |" for label, runs in designs.items()),
+        "",
+        f"Best: {best} ({means[best]:.0f} %); worst: {worst} ({means[worst]:.0f} %); spread of the means: "
+        f"{means[best] - means[worst]:.0f} points"
+        + (f". RFPG, with no reward: {', '.join(f'{v:.0f}' for v in rfpg)} % ({np.mean(rfpg):.0f} %)." if rfpg else "."),
+    ]
+
+
+def _per_seed_section(results: Results, value_maps_per_seed: bool) -> list[str]:
     diagnosis = diagnosis_rows(results)
-    # The value maps need RFPG's trained models, which are in the zoo's logs: where a run's logs are not here, the
-    # figures drawn when they were (from the same runs, which their records stand for) are kept
-    rfpg_lake_runs = [run for (key, _), runs in results.items() if key == "rfpg" for run, _ in runs if run.gym_id in LAKES]
-    maps_drawable = all(is_done(run, output) for run in rfpg_lake_runs)
-    rfpg_on_a_lake = bool(rfpg_lake_runs) and (maps_drawable or (output / "value_maps_per_seed.png").is_file())
-    if diagnosis:
-        lines += [
-            "",
-            "## Per seed",
-            "",
-            "Where the last evaluation's episodes ended, and the share of the training episodes (from random starts, "
-            "with exploration) that reached the goal, over the whole run and over its last 100 episodes."
-            + (" The value map of every RFPG seed is `value_maps_per_seed.png`." if rfpg_on_a_lake else ""),
-            "",
-            f"| algo | env_id | seed | success (%) | goal / hole / time limit (%) | training success (%) "
-            f"| last 100 (%) | steps to {100 * SUCCESS_THRESHOLD:.0f} % |",
-            "|---|---|---|---|---|---|---|---|",
-            *diagnosis,
-        ]
-    if results:
-        plot_learning_curves(results, output / "learning_curves.png", lakes)
-        figures = ["![learning curves](learning_curves.png)"]
-        for name, plot, caption in (
-            ("value_map.png", plot_value_maps, "RFPG value and prediction error"),
-            ("value_maps_per_seed.png", plot_value_maps_per_seed, "RFPG value per seed"),
-        ):
-            drawn = plot(results, output, output / name) if maps_drawable else (output / name).is_file()
-            if drawn:
-                figures.append(f"![{caption}]({name})")
-        if (output / "reward_designs.png").is_file() and suite.reward_designs:
-            figures.append("![success per reward design](reward_designs.png)")
-        scores = final_scores(results, env_ids)
-        if len(scores) > 1:
-            taus = np.linspace(0, 100, 101)
-            profiles, cis = performance_profiles_with_ci({ALGORITHMS[key].label: s for key, s in scores.items()}, taus)
-            plot_performance_profiles(profiles, cis, taus, output / "performance_profile.png")
-            figures.append("![performance profiles](performance_profile.png)")
-        lines += ["", *figures]
+    if not diagnosis:
+        return []
+    return [
+        "",
+        "## Per seed",
+        "",
+        "Where the last evaluation's episodes ended, and the share of the training episodes (from random starts, "
+        "with exploration) that reached the goal, over the whole run and over its last 100 episodes."
+        + (" The value map of every RFPG seed is `value_maps_per_seed.png`." if value_maps_per_seed else ""),
+        "",
+        f"| algo | env_id | seed | success (%) | goal / hole / time limit (%) | training success (%) "
+        f"| last 100 (%) | steps to {100 * SUCCESS_THRESHOLD:.0f} % |",
+        "|---|---|---|---|---|---|---|---|",
+        *diagnosis,
+    ]
+
+
+def summary_markdown(
+    suite_name: str,
+    suite: Suite,
+    runs: list[Run],
+    results: Results,
+    figures: list[tuple[str, str]],
+    *,
+    lakes: bool,
+    n_recorded: int,
+    jobs: int,
+    command: str | None = None,
+    address: str | None = None,
+) -> str:
+    """
+    The text of ``summary.md``.
+
+    :param results: the records of the finished runs (``collect_records``)
+    :param figures: the file name and caption of each figure to show (``plot_figures``)
+    :param lakes: every env of the suite is a lake
+    :param n_recorded: how many of the finished runs were read from their records, not from the zoo's logs
+    :param jobs: the runs at a time of the local Ray
+    :param command: the command line that wrote the report; None for the suite's default one
+    :param address: the Ray cluster that ran the suite, in place of ``jobs``; None for a local Ray
+    """
+    env_ids = finished_env_ids(results)
+    lines = [
+        *_introduction(suite_name, suite, runs, results, n_recorded, lakes, jobs, command, address),
+        *_aggregate_section(results, env_ids, lakes),
+        *_improvement_section(results, env_ids),
+        *_reward_design_section(suite, results),
+        *_per_seed_section(results, any(name == "value_maps_per_seed.png" for name, _ in figures)),
+    ]
+    if figures:
+        lines += ["", *(f"![{caption}]({name})" for name, caption in figures)]
     lines += [
         "",
         "Per run: its evaluations, `evaluations/<algo>_<env_id>_seed<seed>.csv`, and its settings and the measures of its "
         "logs, `evaluations/<algo>_<env_id>_seed<seed>.json` (the report is written from these where the zoo's logs, "
         "`runs/`, are not on the machine).",
     ]
-    summary = "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n"
+
+
+def report(
+    suite_name: str,
+    suite: Suite,
+    runs: list[Run],
+    output: Path,
+    jobs: int,
+    command: str | None = None,
+    address: str | None = None,
+) -> str:
+    """
+    Write the CSVs, the figures and ``summary.md`` from the finished runs; returns the summary.
+
+    :param jobs: the runs at a time of the local Ray
+    :param address: the Ray cluster that ran the suite, in place of ``jobs``; None for a local Ray
+    """
+    results = collect_records(runs, output)
+    # The records read from the zoo's logs are saved, so that they stand for their runs where the logs are gone
+    from_logs = [(run, record) for finished in results.values() for run, record in finished if is_done(run, output)]
+    for run, record in from_logs:
+        save_record(run, output, record)
+    n_recorded = sum(len(finished) for finished in results.values()) - len(from_logs)
+    lakes = all(run.gym_id in LAKES for run in runs)
+    figures = plot_figures(suite, results, output, lakes)
+    summary = summary_markdown(
+        suite_name,
+        suite,
+        runs,
+        results,
+        figures,
+        lakes=lakes,
+        n_recorded=n_recorded,
+        jobs=jobs,
+        command=command,
+        address=address,
+    )
     (output / "summary.md").write_text(summary)
     return summary

@@ -1,5 +1,6 @@
 """
-Reading a finished run: the zoo's evaluations, its Monitor log and the success measures, and the run's record.
+Reading a run: whether it finished, the zoo's evaluations, its Monitor log and the success measures, and the run's
+record; the records of a suite's runs, and the final success that the report compares.
 
 A run's record is all that the report reads of it. It is written next to the report (``evaluations/<run>.csv``, the
 evaluations, and ``evaluations/<run>.json``, the run's settings and the measures of its logs), so that the report can
@@ -14,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.suite.registry import LAKES, SUCCESS_THRESHOLD, SURVIVAL_ENVS
-from benchmarks.suite.runner import Run, is_done, training_seconds_per_1000, zoo_folder
+from benchmarks.suite.registry import ALGORITHMS, LAKES, SUCCESS_THRESHOLD, SURVIVAL_ENVS, Run, Suite
 
 # The evaluation curves of a record, the columns of its CSV
 CURVES = ("timesteps", "success_rate", "mean_return", "std_return", "mean_ep_length")
@@ -23,6 +23,53 @@ CURVES = ("timesteps", "success_rate", "mean_return", "std_return", "mean_ep_len
 # reached the goal (over the run and its last 100 episodes) and where the last evaluation's episodes ended (% goal, hole,
 # time limit); NaN where they do not apply
 MEASURES = ("seconds_per_1000", "training_success", "last_outcomes")
+# The records of a suite's finished runs by (algorithm key, env id), in the order of the planned runs
+Results = dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]]
+
+
+def zoo_folder(run: Run, output: Path) -> Path | None:
+    """The zoo's log folder of a run, ``<run folder>/<algo>/<env id>_<n>``, the latest one."""
+    folders = sorted(
+        (run.folder(output) / run.algorithm.algo).glob(f"{run.gym_id}_*"), key=lambda path: int(path.name.split("_")[-1])
+    )
+    return folders[-1] if folders else None
+
+
+def is_done(run: Run, output: Path) -> bool:
+    """Whether the run has finished: its folder holds the ``result.json`` of ``runner.train_run``, of the same settings."""
+    marker = run.folder(output) / "result.json"
+    return marker.is_file() and json.loads(marker.read_text()).get("run") == asdict(run)
+
+
+def monitor_steps(run: Run, output: Path) -> tuple[int, float, float]:
+    """Env steps of the finished training episodes and the Monitor's clock: (steps, first t, last t) in seconds."""
+    folder = zoo_folder(run, output)
+    try:
+        text = "" if folder is None else (folder / "0.monitor.csv").read_text()
+    except OSError:  # not written yet, or removed by a retry of the run
+        return 0, 0.0, 0.0
+    rows = [line.split(",") for line in text.splitlines()[2:] if line.count(",") >= 2]
+    try:
+        lengths = [int(row[1]) for row in rows]
+        times = [float(row[2]) for row in rows]
+    except ValueError:  # a line being written
+        return 0, 0.0, 0.0
+    if not rows:
+        return 0, 0.0, 0.0
+    return sum(lengths), times[0], times[-1]
+
+
+def training_seconds_per_1000(run: Run, output: Path) -> float:
+    """Wall time per 1000 training steps, between the first and the last finished episode (evaluations included)."""
+    folder = zoo_folder(run, output)
+    if folder is None:
+        return float("nan")
+    rows = [line.split(",") for line in (folder / "0.monitor.csv").read_text().splitlines()[2:]]
+    lengths = np.cumsum([int(row[1]) for row in rows])
+    times = np.array([float(row[2]) for row in rows])
+    if len(rows) < 2 or lengths[-1] == lengths[0]:
+        return float("nan")
+    return 1000 * (times[-1] - times[0]) / (lengths[-1] - lengths[0])
 
 
 def load_evaluations(run: Run, output: Path) -> dict[str, np.ndarray]:
@@ -167,3 +214,48 @@ def recorded(run: Run, output: Path, others: list[Path]) -> bool:
     if is_done(run, output) or any(other.resolve() != output.resolve() and is_done(run, other) for other in others):
         return False
     return load_record(run, output) is not None or copy_record(run, output, others)
+
+
+def collect_records(runs: list[Run], output: Path) -> Results:
+    """
+    The record of every finished run: from the zoo's logs, or where its logs are not here, its committed record; a run
+    with neither is left out. It writes nothing: saving the records read from the logs is the caller's.
+    """
+    results: Results = {}
+    for run in runs:
+        record = run_record(run, output) if is_done(run, output) else load_record(run, output)
+        if record is not None:
+            results.setdefault((run.key, run.env_id), []).append((run, record))
+    return results
+
+
+def finished_env_ids(results: Results) -> list[str]:
+    return list(dict.fromkeys(env_id for _, env_id in results))
+
+
+def final_success(runs: list[tuple[Run, dict[str, np.ndarray]]]) -> list[float]:
+    """The last evaluation's success rate (%) of each run."""
+    return [100 * record["success_rate"][-1] for _, record in runs]
+
+
+def final_scores(results: Results, env_ids: list[str]) -> dict[str, np.ndarray]:
+    """The final success (%) per algorithm that finished every env with the same seeds, (n_seeds, n_envs)."""
+    scores = {}
+    for key in dict.fromkeys(key for key, _ in results):
+        per_env = [results.get((key, env_id)) for env_id in env_ids]
+        if any(runs is None for runs in per_env) or len({len(runs) for runs in per_env if runs}) != 1:
+            continue
+        scores[key] = np.array([final_success(runs) for runs in per_env if runs]).T
+    return scores
+
+
+def reward_design_scores(suite: Suite, results: Results) -> tuple[dict[str, list[float]], list[float]] | None:
+    """
+    For a suite of reward designs on one env (``Suite.reward_designs``): the final success per seed (%) of each design,
+    by label (every algorithm but RFPG), and of RFPG, which reads no reward. None for any other suite.
+    """
+    env_ids = finished_env_ids(results)
+    designs = {ALGORITHMS[key].label: final_success(runs) for (key, _), runs in results.items() if key != "rfpg"}
+    if not (suite.reward_designs and len(env_ids) == 1 and designs):
+        return None
+    return designs, final_success(results.get(("rfpg", env_ids[0]), []))

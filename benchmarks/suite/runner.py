@@ -7,181 +7,23 @@ By default the suite starts a local Ray with ``--jobs`` CPUs, on 127.0.0.1 only;
 running Ray cluster (``ray start``), whose nodes write to one output folder on a shared disk.
 """
 
-import hashlib
 import json
 import logging
 import os
 import shutil
 import socket
 import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import yaml
 from tqdm import tqdm
 
-from benchmarks.suite.registry import ALGORITHMS, LAKE_MONITOR_KWARGS, LAKES, ROOT, TASKS, Algorithm, Suite
-from benchmarks.zoo import HYPERPARAMS
-
-
-def _zoo_kwargs(kwargs: dict[str, Any]) -> list[str]:
-    """Env kwargs in the zoo's command-line syntax, ``key:python-expression``."""
-    return [f"{key}:{value!r}" for key, value in kwargs.items()]
-
-
-@dataclass(frozen=True)
-class Run:
-    key: str
-    env_id: str
-    seed: int
-    n_timesteps: int
-    eval_freq: int
-    eval_episodes: int
-    hyperparams: dict[str, str]
-    config_hash: str
-
-    @property
-    def algorithm(self) -> Algorithm:
-        return ALGORITHMS[self.key]
-
-    @property
-    def name(self) -> str:
-        return f"{self.key} {self.env_id} seed {self.seed}"
-
-    @property
-    def gym_id(self) -> str:
-        """The registered env id: ``env_id`` itself or the id of the task it names (its goal lake for HER entries)"""
-        return self.algorithm.gym_id(self.env_id)
-
-    @property
-    def env_kwargs(self) -> dict[str, Any]:
-        """The training env's kwargs: the config's, with the task's on top"""
-        entry = yaml.safe_load((HYPERPARAMS / self.algorithm.conf).read_text())[self.gym_id]
-        return {**entry.get("env_kwargs", {}), **(TASKS[self.env_id].env_kwargs if self.env_id in TASKS else {})}
-
-    @property
-    def eval_env_kwargs(self) -> dict[str, Any]:
-        """The evaluation env's kwargs on a lake: the task's map, from the fixed start, with the sparse reward r = w"""
-        return {**(TASKS[self.env_id].env_kwargs if self.env_id in TASKS else {}), "start": "fixed"}
-
-    def folder(self, output: Path) -> Path:
-        return output / "runs" / self.key / self.env_id / f"seed_{self.seed}"
-
-    def command(self, output: Path) -> list[str]:
-        command = [
-            sys.executable,
-            "-m",
-            "benchmarks.train",
-            "--algo",
-            self.algorithm.algo,
-            "--env",
-            self.gym_id,
-            "-conf",
-            str(HYPERPARAMS / self.algorithm.conf),
-            "--seed",
-            str(self.seed),
-            "-n",
-            str(self.n_timesteps),
-            "--eval-freq",
-            str(self.eval_freq),
-            "--eval-episodes",
-            str(self.eval_episodes),
-            "--num-threads",
-            "1",
-            "--device",
-            "cpu",
-            "-f",
-            str(self.folder(output)),
-        ]
-        if self.env_id in TASKS:
-            command += ["--env-kwargs", *_zoo_kwargs(self.env_kwargs)]
-        if self.gym_id in LAKES:
-            command += ["--eval-env-kwargs", *_zoo_kwargs(self.eval_env_kwargs)]
-        params = dict(self.hyperparams)
-        if self.gym_id in LAKES:
-            params.setdefault("monitor_kwargs", LAKE_MONITOR_KWARGS)
-        if params:
-            command += ["-params", *(f"{key}:{value}" for key, value in params.items())]
-        return command
-
-
-def config_hash(algorithm: Algorithm, env_id: str) -> str:
-    """A digest of the config entry (and the task) a run uses, so that editing either makes the run go again."""
-    entry = yaml.safe_load((HYPERPARAMS / algorithm.conf).read_text())[algorithm.gym_id(env_id)]
-    if env_id in TASKS:
-        entry = {**entry, "task": asdict(TASKS[env_id])}
-    return hashlib.sha256(json.dumps(entry, sort_keys=True).encode()).hexdigest()[:12]
-
-
-def plan(suite: Suite, n_timesteps: int | None = None, seeds: tuple[int, ...] | None = None) -> list[Run]:
-    runs = []
-    for key in suite.algorithms:
-        for env_id in suite.env_ids:
-            steps = n_timesteps or suite.n_timesteps[env_id]
-            for seed in seeds or suite.seeds:
-                runs.append(
-                    Run(
-                        key,
-                        env_id,
-                        seed,
-                        steps,
-                        max(steps // suite.n_evaluations, 1),
-                        suite.eval_episodes,
-                        {**suite.hyperparams, **ALGORITHMS[key].params},
-                        config_hash(ALGORITHMS[key], env_id),
-                    )
-                )
-    return runs
-
-
-def zoo_folder(run: Run, output: Path) -> Path | None:
-    """The zoo's log folder of a run, ``<run folder>/<algo>/<env id>_<n>``, the latest one."""
-    folders = sorted(
-        (run.folder(output) / run.algorithm.algo).glob(f"{run.gym_id}_*"), key=lambda path: int(path.name.split("_")[-1])
-    )
-    return folders[-1] if folders else None
-
-
-def is_done(run: Run, output: Path) -> bool:
-    marker = run.folder(output) / "result.json"
-    return marker.is_file() and json.loads(marker.read_text()).get("run") == asdict(run)
-
-
-def monitor_steps(run: Run, output: Path) -> tuple[int, float, float]:
-    """Env steps of the finished training episodes and the Monitor's clock: (steps, first t, last t) in seconds."""
-    folder = zoo_folder(run, output)
-    try:
-        text = "" if folder is None else (folder / "0.monitor.csv").read_text()
-    except OSError:  # not written yet, or removed by a retry of the run
-        return 0, 0.0, 0.0
-    rows = [line.split(",") for line in text.splitlines()[2:] if line.count(",") >= 2]
-    try:
-        lengths = [int(row[1]) for row in rows]
-        times = [float(row[2]) for row in rows]
-    except ValueError:  # a line being written
-        return 0, 0.0, 0.0
-    if not rows:
-        return 0, 0.0, 0.0
-    return sum(lengths), times[0], times[-1]
-
-
-def training_seconds_per_1000(run: Run, output: Path) -> float:
-    """Wall time per 1000 training steps, between the first and the last finished episode (evaluations included)."""
-    folder = zoo_folder(run, output)
-    if folder is None:
-        return float("nan")
-    rows = [line.split(",") for line in (folder / "0.monitor.csv").read_text().splitlines()[2:]]
-    lengths = np.cumsum([int(row[1]) for row in rows])
-    times = np.array([float(row[2]) for row in rows])
-    if len(rows) < 2 or lengths[-1] == lengths[0]:
-        return float("nan")
-    return 1000 * (times[-1] - times[0]) / (lengths[-1] - lengths[0])
+from benchmarks.suite.registry import ROOT, Run
+from benchmarks.suite.results import is_done, monitor_steps, zoo_folder
 
 
 def _duration(seconds: float) -> str:
