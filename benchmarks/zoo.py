@@ -1,7 +1,8 @@
 """Plug RFPG into the RL Zoo (rl_zoo3) as a library: its algorithm table and its Optuna sampler.
 
 ``benchmarks.train`` and ``benchmarks.enjoy`` call :func:`register_rfpg` before handing over to the zoo, so that
-every zoo flag works with ``--algo rfpg``. Importing this module also registers the lake environments.
+every zoo flag works with ``--algo rfpg``. Importing this module also registers the lake environments and
+Gymnasium-Robotics' tasks.
 """
 
 import sys
@@ -15,6 +16,15 @@ from rl_zoo3.utils import ALGOS
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 from sb3_rfpg import RFPG
+
+try:
+    # Gymnasium-Robotics' goal tasks (FetchReach-v4, PointMaze_UMaze-v3, ...), which the zoo does not import itself
+    import gymnasium as gym
+    import gymnasium_robotics
+
+    gym.register_envs(gymnasium_robotics)
+except ImportError:  # the bench extra is not installed
+    pass
 
 HYPERPARAMS = Path(__file__).parent / "hyperparams"
 

@@ -18,7 +18,7 @@ from benchmarks.enjoy import main as enjoy_main
 from benchmarks.train import main as train_main
 from benchmarks.train import with_default_config
 from benchmarks.zoo import HYPERPARAMS, register_rfpg, sample_rfpg_params
-from sb3_rfpg import RFPG
+from sb3_rfpg import RFPG, paper_hyperparams
 
 matplotlib.use("Agg")
 
@@ -53,7 +53,10 @@ def test_hyperparams_files(config):
         # The protocol every algorithm of the benchmark shares
         assert entry["policy"] == ("MultiInputPolicy" if goal else "MlpPolicy")
         assert (entry.get("replay_buffer_class") == "HerReplayBuffer") == goal
-        assert eval(entry["policy_kwargs"]) == {"net_arch": [64, 64]}
+        policy_kwargs = eval(entry["policy_kwargs"])
+        assert policy_kwargs.pop("net_arch") == [64, 64]
+        # The paper's Algorithm 1 has one value network of the observation alone (test_paper_config_is_the_paper_preset)
+        assert policy_kwargs == ({} if config != "rfpg_paper" else paper_hyperparams()["policy_kwargs"])
         assert entry["batch_size"] == 256
         if config.startswith(("ddpg", "td3", "rfpg_ou")):
             noise = ("ornstein-uhlenbeck", 0.5) if config.endswith("_ou") else ("normal", 0.1)
