@@ -217,14 +217,15 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
             STATE_QUANTITY_METHOD,
             achieved_goals.reshape(-1, *shape),
             desired_goals.reshape(-1, *shape),
-            [{} for _ in range(len(achieved_goals))],
+            [{}] * len(achieved_goals),
             indices=[0],
         )[0]
         return np.asarray(w, dtype=np.float32).reshape(len(achieved_goals))
 
     def _complete_transitions(self) -> np.ndarray:
         """Flat indices ``pos * n_envs + env`` of the transitions of complete episodes."""
-        return np.flatnonzero(self.ep_length > 0)
+        upper = self.buffer_size if self.full else self.pos
+        return np.flatnonzero(self.ep_length[:upper] > 0)
 
     def sample(self, batch_size: int, env: VecNormalize | None = None) -> StateQuantitySamples:  # type: ignore[override]
         """``batch_size`` transitions of complete episodes; ``n_sampled_goal`` of every ``n_sampled_goal + 1`` relabelled."""
