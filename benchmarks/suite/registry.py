@@ -62,7 +62,15 @@ RANDOM_LAKES = {
     for map_seed in range(5)
 }
 SMOKE_LAKE = "RandomLake4x4-map0-speed0.5"
-TASKS: dict[str, Task] = {**RANDOM_LAKES, SMOKE_LAKE: random_lake(4, 0, 0.5)}
+# Goal-conditioned tasks: the 4x4 goal lake with a new random goal (a frozen cell) in every episode, and
+# Gymnasium-Robotics' FetchReach
+RANDOM_GOAL_LAKE = "RandomGoalLake4x4"
+FETCH_REACH = "FetchReach-v4"
+TASKS: dict[str, Task] = {
+    **RANDOM_LAKES,
+    SMOKE_LAKE: random_lake(4, 0, 0.5),
+    RANDOM_GOAL_LAKE: Task("ContinuousFrozenLakeGoal-v0", {"goal": "random"}),
+}
 
 
 @dataclass(frozen=True)
@@ -84,7 +92,7 @@ class Algorithm:
     def gym_id(self, env_id: str) -> str:
         """The registered id that this entry trains on for a suite's env id or task"""
         registered = TASKS[env_id].env_id if env_id in TASKS else env_id
-        return GOAL_LAKES[registered] if self.goal_env else registered
+        return GOAL_LAKES.get(registered, registered) if self.goal_env else registered
 
 
 ALGORITHMS = {
@@ -135,6 +143,17 @@ ALGORITHMS = {
     "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg.yml"),
     "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou.yml"),
     "rfpg_ou": Algorithm("RFPG (OU noise 0.5, gamma 0.99)", "rfpg", "rfpg_ou.yml"),
+    # Goal-conditioned tasks (GOAL_SUITE): RFPG with relabelled goals, its two ablations, and SAC and TQC + HER with the
+    # zoo's FetchReach settings
+    "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals.yml"),
+    "rfpg_goals_no_relabelling": Algorithm(
+        "RFPG (no relabelling)", "rfpg", "rfpg_goals.yml", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
+    ),
+    "rfpg_goals_learned_w": Algorithm(
+        "RFPG (relabelled goals, imagined ends from Ŵ only)", "rfpg", "rfpg_goals.yml", {"imagined_goal_w": "False"}
+    ),
+    "sac_her_goals": Algorithm("SAC + HER (the zoo's)", "sac", "sac_her_goals.yml"),
+    "tqc_her_goals": Algorithm("TQC + HER (the zoo's)", "tqc", "tqc_her_goals.yml"),
 }
 
 
@@ -201,6 +220,14 @@ def both_lakes_suite(algorithms: tuple[str, ...]) -> Suite:
     )
 
 
+GOAL_ALGORITHMS = ("rfpg_goals", "rfpg_goals_no_relabelling", "rfpg_goals_learned_w", "sac_her_goals", "tqc_her_goals")
+
+
+def goal_suite(env_ids: tuple[str, ...]) -> Suite:
+    """RFPG with relabelled goals, its ablations and the baselines with HER on goal tasks: 5 seeds, 20k steps."""
+    return Suite(GOAL_ALGORITHMS, env_ids, (0, 1, 2, 3, 4), dict.fromkeys(env_ids, 20_000), n_evaluations=10, eval_episodes=30)
+
+
 SUITES = {
     # A few minutes on 2 cores: RFPG takes about 4 ms per step, DDPG about 3 ms
     "quick": Suite(("rfpg", "ddpg", "ddpg_goal"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
@@ -247,6 +274,10 @@ SUITES = {
     # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
     "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
+    # Goal-conditioned tasks, one piece per task (the union: "goals")
+    "goals": goal_suite((FETCH_REACH, RANDOM_GOAL_LAKE)),
+    "goals_fetch_reach": goal_suite((FETCH_REACH,)),
+    "goals_lake": goal_suite((RANDOM_GOAL_LAKE,)),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(
         ("rfpg", "ddpg"),

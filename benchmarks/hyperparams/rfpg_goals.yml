@@ -1,0 +1,29 @@
+# RFPG on the goal-conditioned tasks (Dict observations; relabelled goals, GoalStateQuantityReplayBuffer's defaults:
+# the 'future' strategy with 4 sampled goals): python -m benchmarks.train --algo rfpg --env FetchReach-v4 \
+#     -conf benchmarks/hyperparams/rfpg_goals.yml
+# The protocol of the zoo's FetchReach configs for SAC and TQC + HER (20k steps, [64, 64], gamma 0.95, batch 256,
+# 1,000 warm-up steps, normalize); plain epsilon-greedy (random_action_repeat 1): a held random action carries the arm
+# away from goals that are a few steps off. The rest are RFPG's own defaults. w is +1 within Fetch's own 5 cm of the
+# goal (GoalStateQuantityWrapper).
+FetchReach-v4:
+  n_timesteps: 20000
+  policy: 'MultiInputPolicy'
+  batch_size: 256
+  learning_starts: 1000
+  gamma: 0.95
+  random_action_repeat: 1
+  normalize: True
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  env_wrapper: sb3_rfpg.GoalStateQuantityWrapper
+
+# The goal lake reports w itself (+1 in the goal's cell, -1 in a hole) and has compute_state_quantity
+ContinuousFrozenLakeGoal-v0:
+  n_timesteps: 20000
+  policy: 'MultiInputPolicy'
+  batch_size: 256
+  learning_starts: 1000
+  gamma: 0.95
+  random_action_repeat: 1
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  env_kwargs:
+    start: random

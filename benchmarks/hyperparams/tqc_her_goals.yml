@@ -1,0 +1,23 @@
+# TQC + HER on the goal-conditioned tasks, with the RL Zoo's FetchReach settings (rl_zoo3's tqc.yml, FetchReach-v1:
+# 20k steps, [64, 64], one critic, gamma 0.95, lr 1e-3, batch 256, 1,000 warm-up steps, normalize, the 'future'
+# strategy with 4 sampled goals) for every task, the zoo having none for the others:
+# python -m benchmarks.train --algo tqc --env FetchReach-v4 -conf benchmarks/hyperparams/tqc_her_goals.yml
+FetchReach-v4: &zoo-fetch-reach
+  n_timesteps: 20000
+  policy: 'MultiInputPolicy'
+  buffer_size: 1000000
+  ent_coef: 'auto'
+  batch_size: 256
+  gamma: 0.95
+  learning_rate: 0.001
+  learning_starts: 1000
+  normalize: True
+  replay_buffer_class: HerReplayBuffer
+  replay_buffer_kwargs: "dict(goal_selection_strategy='future', n_sampled_goal=4)"
+  policy_kwargs: "dict(net_arch=[64, 64], n_critics=1)"
+
+ContinuousFrozenLakeGoal-v0:
+  <<: *zoo-fetch-reach
+  normalize: False
+  env_kwargs:
+    start: random
