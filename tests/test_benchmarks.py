@@ -26,6 +26,9 @@ ROOT = Path(__file__).parent.parent
 LAKE = "ContinuousFrozenLake-v0"
 ENV_IDS = [LAKE, "ContinuousFrozenLake8x8-v0"]
 CONFIGS = sorted(path.stem for path in HYPERPARAMS.glob("*.yml"))
+# The goal-conditioned tasks' configs follow the zoo's FetchReach protocol, not the lakes' (test_goal_configs)
+GOAL_CONFIGS = [config for config in CONFIGS if config.endswith("_goals")]
+LAKE_CONFIGS = [config for config in CONFIGS if config not in GOAL_CONFIGS]
 # SAC under DDPG's reward designs (the rewards_sac suite); sac_goal.yml is also the horizon suite's, on both lakes
 SAC_DESIGNS = ("sac_shaped", "sac_shaped_weak", "sac_shaped_l1", "sac_goal_w3", "sac_potential")
 ENVIRON = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
@@ -40,7 +43,7 @@ def train_args(algo: str, log_folder: Path, n_timesteps: int = 300, seed: int = 
     ]
 
 
-@pytest.mark.parametrize("config", CONFIGS)
+@pytest.mark.parametrize("config", LAKE_CONFIGS)
 def test_hyperparams_files(config):
     hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
     lakes = [env_id for env_id in hyperparams if env_id in suite.LAKES]
@@ -406,3 +409,27 @@ def test_suites_share_identical_runs(tmp_path):
     assert not copy_finished(replace(run, n_timesteps=run.n_timesteps + 1), mine, [theirs])
     assert copy_finished(run, mine, [mine, theirs])
     assert is_done(run, mine) and (run.folder(mine) / "log.txt").read_text() == "the zoo's log"
+
+
+@pytest.mark.parametrize("config", GOAL_CONFIGS)
+def test_goal_configs(config):
+    hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
+    assert set(hyperparams) == {suite.FETCH_REACH, suite.TASKS[suite.RANDOM_GOAL_LAKE].env_id}
+    for env_id, entry in hyperparams.items():
+        # The zoo's FetchReach protocol, every algorithm alike
+        assert entry["policy"] == "MultiInputPolicy"
+        assert (entry["n_timesteps"], entry["batch_size"], entry["learning_starts"], entry["gamma"]) == (
+            20_000,
+            256,
+            1000,
+            0.95,
+        )
+        assert eval(entry["policy_kwargs"])["net_arch"] == [64, 64]
+        assert entry.get("normalize", False) == (env_id == suite.FETCH_REACH)
+        if config == "rfpg_goals":
+            # RFPG relabels with its own buffer, the default for Dict observations
+            assert "replay_buffer_class" not in entry
+            assert (entry.get("env_wrapper") == "sb3_rfpg.GoalStateQuantityWrapper") == (env_id == suite.FETCH_REACH)
+        else:
+            assert entry["replay_buffer_class"] == "HerReplayBuffer"
+            assert eval(entry["replay_buffer_kwargs"]) == {"goal_selection_strategy": "future", "n_sampled_goal": 4}
