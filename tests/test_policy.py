@@ -150,7 +150,9 @@ def test_fourier_features_extractor(tmp_path):
     angles = np.pi * np.stack([x, 2 * x], axis=1).ravel()
     np.testing.assert_allclose(features, np.concatenate([x, np.sin(angles), np.cos(angles)]), atol=1e-6)
     with pytest.raises(ValueError, match="n_frequencies"):
-        FourierFeaturesExtractor(space, n_frequencies=0)
+        FourierFeaturesExtractor(space, n_frequencies=-1)
+    # No octave: the normalised observation alone, as BoxNormalizeExtractor
+    np.testing.assert_allclose(FourierFeaturesExtractor(space, n_frequencies=0)(th.tensor([[1.0, 3.0]]))[0].numpy(), x)
     # An unbounded coordinate gets no sines (sin 0, cos 0), a bounded one does
     half_bounded = spaces.Box(np.array([0.0, -np.inf]), np.array([4.0, np.inf]), dtype=np.float32)
     features = FourierFeaturesExtractor(half_bounded, n_frequencies=1)(th.tensor([[1.0, 5.0]]))[0].numpy()
