@@ -163,9 +163,9 @@ def test_improvement_batch_size():
 
 def test_special_state_model_learns_the_lake():
     # P's Ŵ(s, a) learns from the buffer which steps end the episode, with the benchmark's networks: on held-out
-    # transitions it finds 81 % of the steps into a hole and all the steps into the goal, and keeps 97 % of the others
-    # (with FourierFeaturesExtractor, the default since 0.6: 63 % of the steps into a hole; fewer false ends and more
-    # missed holes). Measured on the observation mapped to [-1, 1], the networks' input before 0.6
+    # transitions it finds 81 % of the steps into a hole and all the steps into the goal, and keeps 97 % of the others.
+    # Measured on the observation mapped to [-1, 1] (with the default FourierFeaturesExtractor: 63 % of the steps into a
+    # hole; fewer false ends and more missed holes)
     env = gym.make(ENV_ID, start="random")
     policy_kwargs = dict(net_arch=[64, 64], features_extractor_class=BoxNormalizeExtractor)
     kwargs = dict(policy_kwargs=policy_kwargs, batch_size=256, horizon=3)

@@ -192,7 +192,7 @@ def reward_designs_suite(learner: str) -> Suite:
     return Suite(algorithms, (LAKE4,), (0, 1, 2), {LAKE4: 20_000}, n_evaluations=10, eval_episodes=50, reward_designs=True)
 
 
-# The baselines a user would really pick (issue 10), on the paper's protocol against RFPG, in pieces that each take
+# The baselines a user would really pick, on the paper's protocol against RFPG, in pieces that each take
 # 70-75 minutes on 2 cores from nothing (RFPG's runs, shared by all, included; a TQC env step costs about four RFPG
 # steps): a reward that keeps the optimum and the hand-shaped DDPG and SAC (whose runs are the horizon suite's: identical
 # settings, shared) and CrossQ on the sparse reward; TQC on the sparse reward; hindsight experience replay on the
@@ -267,7 +267,7 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=50,
     ),
-    # The baselines a user would really pick (issue 10): the union of BASELINE_PIECES, about 6 hours on 2 cores; its
+    # The baselines a user would really pick: the union of BASELINE_PIECES, about 6 hours on 2 cores; its
     # report has every row against RFPG (each piece's runs are shared: run the pieces one by one, then this one's report)
     "baselines": both_lakes_suite(tuple(key for piece in BASELINE_PIECES.values() for key in piece)),
     **{name: both_lakes_suite(algorithms) for name, algorithms in BASELINE_PIECES.items()},
