@@ -6,6 +6,8 @@ the defaults (imagined value targets over ``horizon=5`` steps) seeds 0, 1 and 3 
 one-step targets (``horizon=1``, the other defaults unchanged) are at 0 % up to 14,000 steps (seed 0 up to 16,000). The
 checks train 12,000 steps, half as many again as the defaults need, and take the majority of the three seeds, so that
 a floating-point trajectory of another CPU that learns a little later, or one seed's luck, decides neither.
+``test_relabelled_goals_learn_the_goal_lake_sooner`` is the goal-conditioned check: relabelled goals against none on the
+4x4 goal lake with random goals, paired by seed.
 The slow tests run the benchmark protocol on more seeds.
 """
 
@@ -97,3 +99,31 @@ def test_learns_the_lake_benchmark_protocol(seed):
 @pytest.mark.parametrize("seed", [1, 3])
 def test_learns_the_long_lake_benchmark_protocol(seed):
     assert success_rate(train(seed=seed, n_steps=10_000, env_id=LAKE8), env_id=LAKE8, n_episodes=50) >= 0.9
+
+
+GOAL_LAKE_SEEDS = (0, 1, 2)
+
+
+def goal_lake_success(seed: int, n_steps: int = 5_000, n_episodes: int = 30, **kwargs) -> float:
+    """Success on the 4x4 goal lake with a random goal (a frozen cell) per episode, from the fixed start."""
+    env = gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random")
+    model = RFPG("MultiInputPolicy", env, seed=seed, **kwargs).learn(n_steps)
+    eval_env = gym.make("ContinuousFrozenLakeGoal-v0", goal="random")
+    successes = 0
+    for episode in range(n_episodes):
+        obs, _ = eval_env.reset(seed=10_000 + episode)
+        terminated = truncated = False
+        while not (terminated or truncated):
+            obs, _, terminated, truncated, info = eval_env.step(model.predict(obs, deterministic=True)[0])
+        successes += info["is_success"]
+    return successes / n_episodes
+
+
+def test_relabelled_goals_learn_the_goal_lake_sooner():
+    # At 5,000 steps relabelling is ahead on each of seeds 0-2 (77, 43, 63 % against 30, 7, 40 % without); the check
+    # fails where relabelling does nothing (the same runs with n_sampled_goal=0 on both sides)
+    def relabelling_helps(seed: int) -> bool:
+        without = goal_lake_success(seed, replay_buffer_kwargs=dict(n_sampled_goal=0))
+        return goal_lake_success(seed) >= without + 0.15
+
+    assert holds_for_most(relabelling_helps, GOAL_LAKE_SEEDS)
