@@ -34,7 +34,10 @@ def test_discrete_action_space_refused():
 
 def test_dict_observation_space_refused():
     env = DictObservation(gym.make(ENV_ID))
-    with pytest.raises(NotImplementedError, match=r"Box observation spaces only.*FlattenObservation"):
+    # A Dict that is not a goal env's: its keys are not observation, achieved_goal and desired_goal
+    with pytest.raises(
+        NotImplementedError, match=r"Box observations and the Dict of a goal-conditioned env.*FlattenObservation"
+    ):
         RFPG(RFPGPolicy, env, **TINY)
 
 
