@@ -76,6 +76,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     outcome_bound=False,
     residual_noise=False,
     explore_until_outcome=False,
+    imagined_goal_w=False,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
