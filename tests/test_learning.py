@@ -22,12 +22,12 @@ from sb3_rfpg import RFPG
 LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
 
 
-def success_rate(model: RFPG, env_id: str = LAKE4, n_episodes: int = 20) -> float:
+def success_rate(model: RFPG, env_id: str = LAKE4, n_episodes: int = 20, first_seed: int = 1000, **env_kwargs) -> float:
     """Success of the deterministic policy from the fixed start, with the 10 % slip."""
-    env = gym.make(env_id)
+    env = gym.make(env_id, **env_kwargs)
     successes = 0
     for episode in range(n_episodes):
-        obs, _ = env.reset(seed=1000 + episode)
+        obs, _ = env.reset(seed=first_seed + episode)
         terminated = truncated = False
         while not (terminated or truncated):
             obs, _, terminated, truncated, info = env.step(model.predict(obs, deterministic=True)[0])
@@ -108,15 +108,7 @@ def goal_lake_success(seed: int, n_steps: int = 5_000, n_episodes: int = 30, **k
     """Success on the 4x4 goal lake with a random goal (a frozen cell) per episode, from the fixed start."""
     env = gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random")
     model = RFPG("MultiInputPolicy", env, seed=seed, **kwargs).learn(n_steps)
-    eval_env = gym.make("ContinuousFrozenLakeGoal-v0", goal="random")
-    successes = 0
-    for episode in range(n_episodes):
-        obs, _ = eval_env.reset(seed=10_000 + episode)
-        terminated = truncated = False
-        while not (terminated or truncated):
-            obs, _, terminated, truncated, info = eval_env.step(model.predict(obs, deterministic=True)[0])
-        successes += info["is_success"]
-    return successes / n_episodes
+    return success_rate(model, "ContinuousFrozenLakeGoal-v0", n_episodes, first_seed=10_000, goal="random")
 
 
 def test_relabelled_goals_learn_the_goal_lake_sooner():
