@@ -137,14 +137,13 @@ def sampled_target_rfpg():
     import torch as th
 
     from sb3_rfpg import RFPG
-    from sb3_rfpg.rfpg import outcome_bounded
+    from sb3_rfpg.rfpg import outcome_bounded, special_states
 
     class SampledTargetRFPG(RFPG):
         def _value_targets(self, batch, residuals=None):
             sampled = batch.sampled
             next_values = self.value_net_target(sampled.next_observations).min(dim=1, keepdim=True).values
-            special = (sampled.dones > 0) | (sampled.state_quantities != 0)
-            targets = th.where(special, sampled.state_quantities, self.gamma * next_values)
+            targets = th.where(special_states(sampled), sampled.state_quantities, self.gamma * next_values)
             if self.outcome_bound:
                 targets = outcome_bounded(targets, sampled.steps_to_outcome, sampled.outcomes, self.gamma)
             return targets.clamp(-1.0, 1.0)

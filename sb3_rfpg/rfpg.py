@@ -47,6 +47,11 @@ def outcome_bounded(targets: th.Tensor, steps_to_outcome: th.Tensor, outcomes: t
     return th.where(steps_to_outcome > 0, th.maximum(targets, achieved), targets)
 
 
+def special_states(samples: StateQuantitySamples) -> th.Tensor:
+    """Next states whose value is their own w (eq. 5 and 6): terminal states and targets or failures, shape (n, 1)."""
+    return (samples.dones > 0) | (samples.state_quantities != 0)
+
+
 class TrainingBatch(NamedTuple):
     """
     The transitions of one gradient step: the ``n_sampled`` samples of Algorithm 1 line 8, followed by the extra
@@ -63,8 +68,8 @@ class TrainingBatch(NamedTuple):
 
     @property
     def special(self) -> th.Tensor:
-        """Next states whose value is their own w (eq. 6): terminal states and targets or failures, shape (n, 1)."""
-        return (self.samples.dones > 0) | (self.samples.state_quantities != 0)
+        """The special next states of the batch (``special_states``), shape (n, 1)."""
+        return special_states(self.samples)
 
 
 def imagined_value(values: th.Tensor, end_probabilities: th.Tensor, gamma: float) -> th.Tensor:
@@ -556,11 +561,6 @@ class RFPG(OffPolicyAlgorithm):
             flat = layout.flatten(cast(dict[str, np.ndarray], self._vec_normalize_env.unnormalize_obs(layout.unflatten(flat))))
         w = buffer.compute_state_quantities(flat[:, layout.achieved], flat[:, layout.desired])
         return th.as_tensor(w, device=states.device).reshape(*states.shape[:-1], 1)
-
-    @staticmethod
-    def _special_mask(samples: StateQuantitySamples) -> th.Tensor:
-        """Next states whose value is their own w: terminal states and targets or failures (w != 0), (batch, 1)."""
-        return (samples.dones > 0) | (samples.state_quantities != 0)
 
     def _best_sampled_actions(self, observations: th.Tensor, value_net: ValueNet) -> tuple[th.Tensor, th.Tensor]:
         """
