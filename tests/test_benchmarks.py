@@ -15,6 +15,7 @@ import yaml
 
 from benchmarks import planner, speed, suite
 from benchmarks.enjoy import main as enjoy_main
+from benchmarks.goal_envs import IsSuccessInfoWrapper
 from benchmarks.train import main as train_main
 from benchmarks.train import with_default_config
 from benchmarks.zoo import HYPERPARAMS, register_rfpg, sample_rfpg_params
@@ -414,22 +415,38 @@ def test_suites_share_identical_runs(tmp_path):
 @pytest.mark.parametrize("config", GOAL_CONFIGS)
 def test_goal_configs(config):
     hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
-    assert set(hyperparams) == {suite.FETCH_REACH, suite.TASKS[suite.RANDOM_GOAL_LAKE].env_id}
+    tasks = {suite.TASKS[name].env_id if name in suite.TASKS else name: name for name in suite.GOAL_TASK_STEPS}
+    assert set(hyperparams) == set(tasks)
     for env_id, entry in hyperparams.items():
-        # The zoo's FetchReach protocol, every algorithm alike
         assert entry["policy"] == "MultiInputPolicy"
-        assert (entry["n_timesteps"], entry["batch_size"], entry["learning_starts"], entry["gamma"]) == (
-            20_000,
-            256,
-            1000,
-            0.95,
-        )
-        assert eval(entry["policy_kwargs"])["net_arch"] == [64, 64]
-        assert entry.get("normalize", False) == (env_id == suite.FETCH_REACH)
+        assert entry["n_timesteps"] == suite.GOAL_TASK_STEPS[tasks[env_id]]
+        maze = env_id.startswith("PointMaze")
+        if not maze:
+            # The zoo's FetchReach protocol, every algorithm alike
+            assert (entry["batch_size"], entry["learning_starts"], entry["gamma"]) == (256, 1000, 0.95)
+            assert eval(entry["policy_kwargs"])["net_arch"] == [64, 64]
+        assert entry.get("normalize", False) == (env_id != suite.TASKS[suite.RANDOM_GOAL_LAKE].env_id)
+        wrapper = entry.get("env_wrapper")
         if config == "rfpg_goals":
-            # RFPG relabels with its own buffer, the default for Dict observations
+            # RFPG relabels with its own buffer, the default for Dict observations; w within PointMaze's own 0.45
             assert "replay_buffer_class" not in entry
-            assert (entry.get("env_wrapper") == "sb3_rfpg.GoalStateQuantityWrapper") == (env_id == suite.FETCH_REACH)
+            if maze:
+                assert wrapper == [{"sb3_rfpg.GoalStateQuantityWrapper": {"distance_threshold": 0.45}}]
+            else:
+                assert (wrapper == "sb3_rfpg.GoalStateQuantityWrapper") == (env_id == suite.FETCH_REACH)
         else:
             assert entry["replay_buffer_class"] == "HerReplayBuffer"
             assert eval(entry["replay_buffer_kwargs"]) == {"goal_selection_strategy": "future", "n_sampled_goal": 4}
+            # The zoo's success rate reads info["is_success"], which PointMaze calls "success"
+            assert (wrapper == "benchmarks.goal_envs.IsSuccessInfoWrapper") == maze
+
+
+def test_is_success_info_wrapper():
+    # The first step from the lake's start reaches no special state: w = 0, no success
+    env = IsSuccessInfoWrapper(gym.make(LAKE), key="state_quantity")
+    env.reset(seed=0)
+    assert env.step(np.zeros(2, dtype=np.float32))[4]["is_success"] is False
+    env = IsSuccessInfoWrapper(gym.make(LAKE))
+    env.reset(seed=0)
+    with pytest.raises(KeyError, match="no 'success' key"):
+        env.step(np.zeros(2, dtype=np.float32))

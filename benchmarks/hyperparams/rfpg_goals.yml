@@ -27,3 +27,18 @@ ContinuousFrozenLakeGoal-v0:
   policy_kwargs: "dict(net_arch=[64, 64])"
   env_kwargs:
     start: random
+
+# PointMaze (Gymnasium-Robotics): a new start and goal cell in every episode; the suite's tasks end the episode at the
+# goal (continuing_task=False) and w is +1 within the env's own success radius, 0.45. The zoo has no PointMaze config:
+# RFPG's defaults (gamma 0.99, held random actions, [64, 64]) with normalize, as on Fetch
+PointMaze_UMaze-v3: &point-maze
+  n_timesteps: 30000
+  policy: 'MultiInputPolicy'
+  normalize: True
+  env_wrapper:
+    - sb3_rfpg.GoalStateQuantityWrapper:
+        distance_threshold: 0.45
+
+PointMaze_Medium-v3:
+  <<: *point-maze
+  n_timesteps: 100000

@@ -21,3 +21,17 @@ ContinuousFrozenLakeGoal-v0:
   normalize: False
   env_kwargs:
     start: random
+
+# PointMaze, which the zoo has no config for: the settings a user of SB3's HER picks for a maze whose goal is tens of
+# steps away (gamma 0.99, [256, 256]); PointMaze reports info["success"], which IsSuccessInfoWrapper names is_success
+PointMaze_UMaze-v3: &point-maze
+  <<: *zoo-fetch-reach
+  n_timesteps: 30000
+  gamma: 0.99
+  learning_rate: 0.0003
+  policy_kwargs: "dict(net_arch=[256, 256], n_critics=2)"
+  env_wrapper: benchmarks.goal_envs.IsSuccessInfoWrapper
+
+PointMaze_Medium-v3:
+  <<: *point-maze
+  n_timesteps: 100000

@@ -63,13 +63,16 @@ RANDOM_LAKES = {
 }
 SMOKE_LAKE = "RandomLake4x4-map0-speed0.5"
 # Goal-conditioned tasks: the 4x4 goal lake with a new random goal (a frozen cell) in every episode, and
-# Gymnasium-Robotics' FetchReach
+# Gymnasium-Robotics' FetchReach and PointMaze (a new start and goal cell in every episode; the episode ends at the goal)
 RANDOM_GOAL_LAKE = "RandomGoalLake4x4"
 FETCH_REACH = "FetchReach-v4"
+POINT_MAZE_UMAZE, POINT_MAZE_MEDIUM = "PointMazeUMaze", "PointMazeMedium"
 TASKS: dict[str, Task] = {
     **RANDOM_LAKES,
     SMOKE_LAKE: random_lake(4, 0, 0.5),
     RANDOM_GOAL_LAKE: Task("ContinuousFrozenLakeGoal-v0", {"goal": "random"}),
+    POINT_MAZE_UMAZE: Task("PointMaze_UMaze-v3", {"continuing_task": False}),
+    POINT_MAZE_MEDIUM: Task("PointMaze_Medium-v3", {"continuing_task": False}),
 }
 
 
@@ -223,9 +226,14 @@ def both_lakes_suite(algorithms: tuple[str, ...]) -> Suite:
 GOAL_ALGORITHMS = ("rfpg_goals", "rfpg_goals_no_relabelling", "rfpg_goals_learned_w", "sac_her_goals", "tqc_her_goals")
 
 
+# Steps per goal task: the zoo's 20k on FetchReach; the mazes' goals are tens of steps away
+GOAL_TASK_STEPS = {FETCH_REACH: 20_000, RANDOM_GOAL_LAKE: 20_000, POINT_MAZE_UMAZE: 30_000, POINT_MAZE_MEDIUM: 100_000}
+
+
 def goal_suite(env_ids: tuple[str, ...]) -> Suite:
-    """RFPG with relabelled goals, its ablations and the baselines with HER on goal tasks: 5 seeds, 20k steps."""
-    return Suite(GOAL_ALGORITHMS, env_ids, (0, 1, 2, 3, 4), dict.fromkeys(env_ids, 20_000), n_evaluations=10, eval_episodes=30)
+    """RFPG with relabelled goals, its ablations and the baselines with HER on goal tasks: 5 seeds."""
+    steps = {env_id: GOAL_TASK_STEPS[env_id] for env_id in env_ids}
+    return Suite(GOAL_ALGORITHMS, env_ids, (0, 1, 2, 3, 4), steps, n_evaluations=10, eval_episodes=30)
 
 
 SUITES = {
@@ -275,9 +283,11 @@ SUITES = {
     "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
     "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
     # Goal-conditioned tasks, one piece per task (the union: "goals")
-    "goals": goal_suite((FETCH_REACH, RANDOM_GOAL_LAKE)),
+    "goals": goal_suite((FETCH_REACH, RANDOM_GOAL_LAKE, POINT_MAZE_UMAZE, POINT_MAZE_MEDIUM)),
     "goals_fetch_reach": goal_suite((FETCH_REACH,)),
     "goals_lake": goal_suite((RANDOM_GOAL_LAKE,)),
+    "goals_point_maze_umaze": goal_suite((POINT_MAZE_UMAZE,)),
+    "goals_point_maze_medium": goal_suite((POINT_MAZE_MEDIUM,)),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(
         ("rfpg", "ddpg"),
