@@ -111,7 +111,10 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
     :param optimize_memory_usage: not supported (the relabelled goals need each transition's next observation)
     :param handle_timeout_termination: Handle timeout termination (due to timelimit) separately and treat the task
         as infinite horizon task
-    :param n_sampled_goal: number of relabelled transitions per real transition; 0 relabels nothing
+    :param n_sampled_goal: number of relabelled transitions per real transition; 0 relabels nothing. The default, 1,
+        keeps the desired goal in half of each batch (SB3's ``HerReplayBuffer`` has 4): G must also learn the values
+        of the desired goals from states far from them, which relabelled goals, achieved later in the same episode,
+        seldom pair
     :param goal_selection_strategy: ``"future"`` (an achieved goal of a later step of the episode), ``"final"`` (the
         episode's last achieved goal) or ``"episode"`` (any achieved goal of the episode)
     """
@@ -126,7 +129,7 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
         n_envs: int = 1,
         optimize_memory_usage: bool = False,
         handle_timeout_termination: bool = True,
-        n_sampled_goal: int = 4,
+        n_sampled_goal: int = 1,
         goal_selection_strategy: GoalSelectionStrategy | str = "future",
     ):
         if optimize_memory_usage:

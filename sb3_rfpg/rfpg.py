@@ -247,7 +247,7 @@ class RFPG(OffPolicyAlgorithm):
         ``StateQuantityReplayBuffer`` (the default for Box observations) or, for a goal-conditioned task, of
         ``GoalStateQuantityReplayBuffer`` (the default for its Dict observations, which relabels goals)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation, e.g.
-        ``dict(n_sampled_goal=4, goal_selection_strategy="future")`` for ``GoalStateQuantityReplayBuffer``
+        ``dict(n_sampled_goal=1, goal_selection_strategy="future")`` for ``GoalStateQuantityReplayBuffer``
     :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer
         at a cost of more complexity.
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average

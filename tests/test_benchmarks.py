@@ -253,6 +253,9 @@ def test_suite_algos_must_be_in_the_suite(tmp_path, capsys):
     with pytest.raises(SystemExit):
         suite.main(["--suite", "smoke", "--algos", "crossq", "--output", str(tmp_path)])
     assert "suite 'smoke' has no algorithm crossq; it has rfpg, ddpg" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        suite.main(["--suite", "smoke", "--env-ids", suite.FETCH_REACH, "--output", str(tmp_path)])
+    assert f"suite 'smoke' has no env id {suite.FETCH_REACH}; it has {LAKE}, {suite.SMOKE_LAKE}" in capsys.readouterr().err
     assert not (tmp_path / "summary.md").exists()
 
 

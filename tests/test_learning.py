@@ -112,7 +112,7 @@ def goal_lake_success(seed: int, n_steps: int = 5_000, n_episodes: int = 30, **k
 
 
 def test_relabelled_goals_learn_the_goal_lake_sooner():
-    # At 5,000 steps relabelling is ahead on each of seeds 0-2 (77, 43, 63 % against 30, 7, 40 % without); the check
+    # At 5,000 steps relabelling is ahead on seeds 0 and 1 (63 and 53 % against 37 and 7 % without); the check
     # fails where relabelling does nothing (the same runs with n_sampled_goal=0 on both sides)
     def relabelling_helps(seed: int) -> bool:
         without = goal_lake_success(seed, replay_buffer_kwargs=dict(n_sampled_goal=0))

@@ -1,5 +1,5 @@
 # RFPG on the goal-conditioned tasks (Dict observations; relabelled goals, GoalStateQuantityReplayBuffer's defaults:
-# the 'future' strategy with 4 sampled goals): python -m benchmarks.train --algo rfpg --env FetchReach-v4 \
+# the 'future' strategy with 1 sampled goal per real one): python -m benchmarks.train --algo rfpg --env FetchReach-v4 \
 #     -conf benchmarks/hyperparams/rfpg_goals.yml
 # The protocol of the zoo's FetchReach configs for SAC and TQC + HER (20k steps, [64, 64], gamma 0.95, batch 256,
 # 1,000 warm-up steps, normalize); plain epsilon-greedy (random_action_repeat 1): a held random action carries the arm

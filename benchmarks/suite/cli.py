@@ -24,6 +24,7 @@ and ``runs/`` (the zoo's log folders, not committed)::
     python -m benchmarks.suite --suite baselines_her --jobs 2 # a piece of the baselines suite (BASELINE_PIECES)
     python -m benchmarks.suite --suite baselines --report-only   # every baseline's row, from the pieces' runs
     python -m benchmarks.suite --suite baselines --algos crossq   # run one row of a suite; the report has them all
+    python -m benchmarks.suite --suite goals --env-ids FetchReach-v4   # the runs of one task
     python -m benchmarks.suite --suite paper --address HOST:PORT --output /shared/results   # on a Ray cluster
 """
 
@@ -62,16 +63,29 @@ def main(argv: list[str] | None = None) -> None:
         help="run only these algorithms of the suite (keys of benchmarks/suite/registry.py's ALGORITHMS); the report "
         "still covers every run of the suite that has finished",
     )
+    parser.add_argument(
+        "--env-ids",
+        nargs="+",
+        default=None,
+        help="run only these env ids or tasks of the suite; the report still covers every run of the suite that has finished",
+    )
     args = parser.parse_args(argv)
 
     suite = SUITES[args.suite]
     unknown = sorted(set(args.algos or ()) - set(suite.algorithms))
     if unknown:
         parser.error(f"suite {args.suite!r} has no algorithm {', '.join(unknown)}; it has {', '.join(suite.algorithms)}")
+    unknown = sorted(set(args.env_ids or ()) - set(suite.env_ids))
+    if unknown:
+        parser.error(f"suite {args.suite!r} has no env id {', '.join(unknown)}; it has {', '.join(suite.env_ids)}")
     output = (args.output or RESULTS / args.suite).resolve()
     output.mkdir(parents=True, exist_ok=True)
     runs = plan(suite, args.n_timesteps, tuple(args.seeds) if args.seeds else None)
-    selected = [run for run in runs if args.algos is None or run.key in args.algos]
+    selected = [
+        run
+        for run in runs
+        if (args.algos is None or run.key in args.algos) and (args.env_ids is None or run.env_id in args.env_ids)
+    ]
     jobs = max(args.jobs or 1, 1)
     # The committed suites (the default output folders) share their identical runs
     others = [RESULTS / name for name in SUITES] if args.output is None else []
