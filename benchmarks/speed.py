@@ -1,10 +1,11 @@
 """Time per env step and per gradient step of RFPG against the benchmark's baselines, all in one process.
 
 The baselines are SB3's DDPG, TD3 and SAC, sb3-contrib's TQC and CrossQ, and SAC, TQC, DDPG and TD3 with SB3's
-``HerReplayBuffer`` on the goal-conditioned lake. Every algorithm gets the same networks (``net_arch=[64, 64]``) and
-batch size (256), and its own defaults otherwise (``gradient_steps=1`` and ``train_freq=1``, one gradient step per env
-step, for the baselines; ``train_freq=2``, one per two env steps, for RFPG; unless a row says otherwise), on the 4x4
-lake (its goal-conditioned variant for HER, as the suites' configs) from random starts, with one torch thread. After
+``HerReplayBuffer`` on the goal-conditioned lake, where RFPG relabels goals with its own buffer. Every algorithm gets
+the same networks (``net_arch=[64, 64]``) and batch size (256), and its own defaults otherwise (``gradient_steps=1``
+and ``train_freq=1``, one gradient step per env step, for the baselines; ``train_freq=2``, one per two env steps, for
+RFPG; unless a row says otherwise), on the 4x4 lake (its goal-conditioned variant for HER and for relabelled goals, as
+the suites' configs) from random starts, with one torch thread. After
 a warm-up of random steps that fills the replay buffer (``learning_starts``), each round times, for every algorithm in
 turn:
 
@@ -12,9 +13,12 @@ turn:
 - a gradient step: ``train()`` alone over ``--gradient-steps`` steps (TD3 updates its actor every second one).
 
 The rounds interleave the algorithms, so that a change of the machine's load hits them alike; the table gives the
-median over rounds and the ratios RFPG / other. Writes ``benchmarks/results/speed.md``::
+median over rounds and the ratios RFPG / other (``--reference``: another row / other). Writes
+``benchmarks/results/speed.md``::
 
     python -m benchmarks.speed --rounds 3 --env-steps 1000 --gradient-steps 1000
+    python -m benchmarks.speed --algos 'RFPG (relabelled goals)' 'SAC + HER' 'TQC + HER' \\
+        --reference 'RFPG (relabelled goals)' --output benchmarks/results/speed_goals.md
 """
 
 import argparse
@@ -43,9 +47,13 @@ HER = {
     "replay_buffer_class": HerReplayBuffer,
     "replay_buffer_kwargs": {"goal_selection_strategy": "future", "n_sampled_goal": 4},
 }
+# On the goal-conditioned lake with MultiInputPolicy (the HER rows' env): RFPG's own relabelling buffer,
+# GoalStateQuantityReplayBuffer, the default for Dict observations
+GOAL_ENV = {"goal_env": True}
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
+    "RFPG (relabelled goals)": (RFPG, GOAL_ENV),
     # Version 0.7's defaults: one gradient step per env step
     "RFPG 0.7 (train_freq=1)": (RFPG, {"train_freq": 1}),
     # The defaults that 0.6 added, each left out: the residual noise, the outcome bound, the Fourier features
@@ -84,10 +92,10 @@ def make_model(name: str, env_id: str, learning_starts: int, seed: int) -> OffPo
     algorithm, kwargs = ALGOS[name]
     kwargs = dict(kwargs)
     policy_kwargs = {"net_arch": [64, 64], **kwargs.pop("policy_kwargs", {})}
-    her = kwargs.get("replay_buffer_class") is HerReplayBuffer
+    goal_env = kwargs.pop("goal_env", False) or kwargs.get("replay_buffer_class") is HerReplayBuffer
     return algorithm(
-        "MultiInputPolicy" if her else "MlpPolicy",
-        gym.make(GOAL_LAKES[env_id] if her else env_id, start="random"),
+        "MultiInputPolicy" if goal_env else "MlpPolicy",
+        gym.make(GOAL_LAKES[env_id] if goal_env else env_id, start="random"),
         learning_starts=learning_starts,
         batch_size=BATCH_SIZE,
         policy_kwargs=policy_kwargs,
@@ -156,6 +164,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--warmup", type=int, default=1000, help="random steps that fill the buffer (learning_starts)")
     parser.add_argument("--output", type=Path, default=Path(__file__).parent / "results" / "speed.md")
     parser.add_argument("--algos", nargs="+", default=list(ALGOS), choices=list(ALGOS), help="the rows to measure")
+    parser.add_argument("--reference", default="RFPG", choices=list(ALGOS), help="the row of the ratios' numerator")
     args = parser.parse_args(argv)
 
     th.set_num_threads(1)
@@ -163,6 +172,8 @@ def main(argv: list[str] | None = None) -> None:
     timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup, args.algos)
     load_after = os.getloadavg()[0]
     algos = "" if args.algos == list(ALGOS) else " --algos " + " ".join(f"'{name}'" for name in args.algos)
+    if args.reference != parser.get_default("reference"):
+        algos += f" --reference '{args.reference}'"
     if args.output != parser.get_default("output"):
         algos += f" --output {args.output}"
     lines = [
@@ -173,7 +184,7 @@ def main(argv: list[str] | None = None) -> None:
         "starts, "
         f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, `gradient_steps=1` and each algorithm's default `train_freq` "
         f"(1 for the baselines', 2 for RFPG's) unless a row says otherwise, after {args.warmup} random warm-up steps; "
-        "the rows with HER on the goal-conditioned lake. "
+        "the rows with HER and with relabelled goals on the goal-conditioned lake. "
         f"Median over {args.rounds} interleaved rounds; {os.cpu_count()} CPU cores "
         f"({platform.machine()}), load average {load_before:.1f} before and {load_after:.1f} after; torch {th.__version__}.",
         "",
@@ -181,9 +192,9 @@ def main(argv: list[str] | None = None) -> None:
         "`train_freq=1`, a half with `train_freq=2`). A gradient step is one "
         "step of `train()` alone (TD3 and RFPG update their actor every second one, as their `policy_delay=2` says, "
         "CrossQ every third one). "
-        "The ratios are RFPG's time over the other algorithm's: 2.0 means RFPG takes twice as long.",
+        f"The ratios are {args.reference}'s time over the other algorithm's: 2.0 means it takes twice as long.",
         "",
-        *speed_table(timings),
+        *speed_table(timings, args.reference),
     ]
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text("\n".join(lines) + "\n")

@@ -245,7 +245,7 @@ def test_speed(tmp_path):
     table = output.read_text()
     # The header gives the command that wrote the table, its output file included
     assert f"--output {output}`" in table.splitlines()[2]
-    for name in ("RFPG", "DDPG", "TD3", "SAC", "TQC", "CrossQ", "SAC + HER", "TQC + HER"):
+    for name in ("RFPG", "RFPG (relabelled goals)", "DDPG", "TD3", "SAC", "TQC", "CrossQ", "SAC + HER", "TQC + HER"):
         assert f"| {name} |" in table
 
 
