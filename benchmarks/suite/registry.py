@@ -146,8 +146,8 @@ ALGORITHMS = {
     "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg.yml"),
     "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou.yml"),
     "rfpg_ou": Algorithm("RFPG (OU noise 0.5, gamma 0.99)", "rfpg", "rfpg_ou.yml"),
-    # Goal-conditioned tasks (GOAL_SUITE): RFPG with relabelled goals, its two ablations, and SAC and TQC + HER with the
-    # zoo's FetchReach settings
+    # Goal-conditioned tasks (goal_suite): RFPG with relabelled goals, its two ablations, and SAC and TQC + HER with the
+    # zoo's FetchReach settings (and, on PointMaze, which the zoo has no config for, gamma 0.99 and [256, 256])
     "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals.yml"),
     "rfpg_goals_no_relabelling": Algorithm(
         "RFPG (no relabelling)", "rfpg", "rfpg_goals.yml", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
@@ -155,8 +155,8 @@ ALGORITHMS = {
     "rfpg_goals_learned_w": Algorithm(
         "RFPG (relabelled goals, imagined ends from Ŵ only)", "rfpg", "rfpg_goals.yml", {"imagined_goal_w": "False"}
     ),
-    "sac_her_goals": Algorithm("SAC + HER (the zoo's)", "sac", "sac_her_goals.yml"),
-    "tqc_her_goals": Algorithm("TQC + HER (the zoo's)", "tqc", "tqc_her_goals.yml"),
+    "sac_her_goals": Algorithm("SAC + HER", "sac", "sac_her_goals.yml"),
+    "tqc_her_goals": Algorithm("TQC + HER", "tqc", "tqc_her_goals.yml"),
 }
 
 
