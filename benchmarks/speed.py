@@ -5,9 +5,8 @@ The baselines are SB3's DDPG, TD3 and SAC, sb3-contrib's TQC and CrossQ, and SAC
 the same networks (``net_arch=[64, 64]``) and batch size (256), and its own defaults otherwise (``gradient_steps=1``
 and ``train_freq=1``, one gradient step per env step, for the baselines; ``train_freq=2``, one per two env steps, for
 RFPG; unless a row says otherwise), on the 4x4 lake (its goal-conditioned variant for HER and for relabelled goals, as
-the suites' configs) from random starts, with one torch thread. After
-a warm-up of random steps that fills the replay buffer (``learning_starts``), each round times, for every algorithm in
-turn:
+the suites' configs) from random starts, with one torch thread. After a warm-up of random steps that fills the replay
+buffer (``learning_starts``), each round times, for every algorithm in turn:
 
 - an env step: ``learn()`` over ``--env-steps`` steps, each an action, an env step and its share of the gradient steps;
 - a gradient step: ``train()`` alone over ``--gradient-steps`` steps (TD3 updates its actor every second one).
