@@ -299,20 +299,24 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
         observations[:, layout.desired] = goals
         next_observations[:, layout.desired] = goals
 
-        # Every later step of the episode from s on, under the new goal: (batch, longest)
+        # The later steps of the episode from s on, under the new goal, up to the step that achieved it (whose w is
+        # its own target's) or to the end of the episode for a goal achieved before s: (batch, longest scan)
         starts = self.ep_start[batch_inds, env_indices]
-        ends = starts + self.ep_length[batch_inds, env_indices]
         in_episode = (batch_inds - starts) % self.buffer_size
-        steps_left = ends - starts - in_episode
-        offsets = np.arange(steps_left.max())
-        in_reach = offsets[None, :] < steps_left[:, None]
-        positions = (batch_inds[:, None] + np.minimum(offsets[None, :], steps_left[:, None] - 1)) % self.buffer_size
+        steps_left = self.ep_length[batch_inds, env_indices] - in_episode
+        goal_offsets = (goal_inds - batch_inds) % self.buffer_size
+        scan_lengths = np.where(goal_offsets < steps_left, goal_offsets + 1, steps_left)
+        offsets = np.arange(scan_lengths.max())
+        in_reach = offsets[None, :] < scan_lengths[:, None]
+        positions = (batch_inds[:, None] + np.minimum(offsets[None, :], scan_lengths[:, None] - 1)) % self.buffer_size
         columns = np.broadcast_to(env_indices[:, None], positions.shape)
         stored_w = self.state_quantities[positions, columns]
-        w = self.compute_state_quantities(
-            self.next_observations[positions, columns][..., layout.achieved].reshape(-1, goals.shape[1]),
-            np.repeat(goals, positions.shape[1], axis=0),
-        ).reshape(positions.shape)
+        # w only where the scan reaches; the rest is never read
+        w = np.zeros(positions.shape, dtype=np.float32)
+        w[in_reach] = self.compute_state_quantities(
+            self.next_observations[positions[in_reach], columns[in_reach]][:, layout.achieved],
+            np.broadcast_to(goals[:, None, :], (*positions.shape, goals.shape[1]))[in_reach],
+        )
         # A failure stays a failure; a terminal state that is not the desired goal's target ends every episode
         w = np.where(stored_w < 0, stored_w, w)
         terminal = self.dones[positions, columns] * (1 - self.timeouts[positions, columns]) > 0
