@@ -315,7 +315,7 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
         w = np.zeros(positions.shape, dtype=np.float32)
         w[in_reach] = self.compute_state_quantities(
             self.next_observations[positions[in_reach], columns[in_reach]][:, layout.achieved],
-            np.broadcast_to(goals[:, None, :], (*positions.shape, goals.shape[1]))[in_reach],
+            goals[np.nonzero(in_reach)[0]],
         )
         # A failure stays a failure; a terminal state that is not the desired goal's target ends every episode
         w = np.where(stored_w < 0, stored_w, w)
