@@ -362,8 +362,38 @@ def test_per_seed_diagnosis(tmp_path):
     monitor += [f"{int(success)},10,{i}.0,{success}" for i, success in enumerate([False] * 150 + [True] * 50)]
     (folder / "0.monitor.csv").write_text("\n".join(monitor) + "\n")
     assert suite.training_success(run, tmp_path) == (0.25, 0.5)
+    # The first success ends the 151st episode of 10 steps
+    assert suite.first_training_success(run, tmp_path) == 1510
+    # Fetch logs its success as a float
+    fetch_monitor = [line.replace("True", "1.0").replace("False", "0.0") for line in monitor]
+    (folder / "0.monitor.csv").write_text("\n".join(fetch_monitor) + "\n")
+    assert suite.training_success(run, tmp_path) == (0.25, 0.5)
+    (folder / "0.monitor.csv").write_text("\n".join(monitor) + "\n")
     (row,) = suite.diagnosis_rows({(run.key, run.env_id): [(run, suite.run_record(run, tmp_path))]})
-    assert row == f"| RFPG | {LAKE} | {run.seed} | 50 | 50 / 25 / 25 | 25 | 50 | not reached |"
+    assert row == f"| RFPG | {LAKE} | {run.seed} | 50 | 50 / 25 / 25 | 25 | 50 | 1510 | not reached |"
+
+
+def test_per_seed_diagnosis_off_the_lakes(tmp_path):
+    # A reward-free task whose training episodes never reached a target: the row says so; one not logged has no row
+    runs = [run for run in suite.plan(suite.SUITES["lunar"]) if run.seed == 0]
+    assert all("monitor_kwargs:dict(info_keywords=('is_success',))" in run.command(tmp_path) for run in runs)
+    results = {}
+    for run, logged in zip(runs, (True, False), strict=True):
+        folder = run.folder(tmp_path) / run.algorithm.algo / f"{run.gym_id}_1"
+        folder.mkdir(parents=True)
+        np.savez(
+            folder / "evaluations.npz",
+            timesteps=np.array([1000]),
+            results=np.array([[-100.0, -120.0]]),
+            ep_lengths=np.array([[200, 300]]),
+            successes=np.zeros((1, 2)),
+        )
+        monitor = ['#{"t_start": 0.0, "env_id": "lander"}', "r,l,t,is_success" if logged else "r,l,t"]
+        monitor += [f"-100,200,{i}.0" + (",False" if logged else "") for i in range(5)]
+        (folder / "0.monitor.csv").write_text("\n".join(monitor) + "\n")
+        results[(run.key, run.env_id)] = [(run, suite.run_record(run, tmp_path))]
+    (row,) = suite.diagnosis_rows(results)
+    assert row == f"| RFPG | {runs[0].env_id} | 0 | 0 | n/a | 0 | 0 | none | not reached |"
 
 
 def test_planner_path_goes_around_the_holes():

@@ -46,6 +46,7 @@ from benchmarks.suite.registry import (
 )
 from benchmarks.suite.report import aggregate_rows, diagnosis_rows, report, summary_rows
 from benchmarks.suite.results import (
+    first_training_success,
     is_done,
     load_evaluations,
     load_record,
@@ -87,6 +88,7 @@ __all__ = [
     "config_hash",
     "diagnosis_rows",
     "execute",
+    "first_training_success",
     "iqm_with_ci",
     "is_done",
     "load_evaluations",

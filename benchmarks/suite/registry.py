@@ -32,8 +32,10 @@ LAKES = (LAKE4, LAKE8, *GOAL_LAKES.values())
 # Envs with failure states and no targets: an episode that lasts until the time limit is a success
 SURVIVAL_ENVS = (CARTPOLE,)
 # Evaluate the lakes from the fixed start with the sparse reward r = w (the env's defaults), whatever the training env
-# The Monitor logs whether each training episode on a lake reached the goal (the per-seed diagnosis reads it)
-LAKE_MONITOR_KWARGS = "dict(info_keywords=('is_success',))"
+# The Monitor logs whether each training episode reached a target (the per-seed diagnosis reads it) where the env's own
+# info has is_success: the Monitor wraps the env below a config's env_wrapper (PointMaze's success is renamed above it)
+SUCCESS_LOGGING_ENVS = (*LAKES, MOUNTAIN_CAR, LUNAR_LANDER, "FetchReach-v4")
+SUCCESS_MONITOR_KWARGS = "dict(info_keywords=('is_success',))"
 
 
 @dataclass(frozen=True)
@@ -375,8 +377,8 @@ class Run:
         if self.gym_id in LAKES:
             command += ["--eval-env-kwargs", *_zoo_kwargs(self.eval_env_kwargs)]
         params = dict(self.hyperparams)
-        if self.gym_id in LAKES:
-            params.setdefault("monitor_kwargs", LAKE_MONITOR_KWARGS)
+        if self.gym_id in SUCCESS_LOGGING_ENVS:
+            params.setdefault("monitor_kwargs", SUCCESS_MONITOR_KWARGS)
         if params:
             command += ["-params", *(f"{key}:{value}" for key, value in params.items())]
         return command

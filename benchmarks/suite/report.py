@@ -47,23 +47,36 @@ def summary_rows(results: Results) -> list[str]:
 
 def diagnosis_rows(results: Results) -> list[str]:
     """
-    Per run on a lake: the final success, where the last evaluation's episodes ended (the eval env's return r = w
-    is +1 at the goal, -1 in a hole and 0 at the time limit) and how often the training episodes reached the goal.
+    Per run on a lake or where the Monitor logged the training episodes' success: the final success, where the last
+    evaluation's episodes ended on a lake (the eval env's return r = w is +1 at the goal, -1 in a hole and 0 at the time
+    limit), how often the training episodes reached the goal and the env step at which the first one did.
     """
     rows = []
     for (key, env_id), runs in results.items():
         for run, record in runs:
-            if run.gym_id not in LAKES:
+            overall, recent = record["training_success"]
+            if run.gym_id not in LAKES and np.isnan(overall):
                 continue
             goal, hole, timeout = record["last_outcomes"]
-            overall, recent = record["training_success"]
+            outcomes = f"{goal:.0f} / {hole:.0f} / {timeout:.0f}" if run.gym_id in LAKES else "n/a"
+            first = float(record["first_training_success"])
+            # No step where no training episode reached the goal; a record written before the step was measured has none
+            first_label = _step(first, "none" if overall == 0 else "n/a")
             to_success = steps_to_success(record["timesteps"], record["success_rate"])
             rows.append(
                 f"| {ALGORITHMS[key].label} | {env_id} | {run.seed} | {100 * record['success_rate'][-1]:.0f} | "
-                f"{goal:.0f} / {hole:.0f} / {timeout:.0f} | {100 * overall:.0f} | {100 * recent:.0f} | "
-                f"{f'{to_success:.0f}' if np.isfinite(to_success) else 'not reached'} |"
+                f"{outcomes} | {_percent(overall)} | {_percent(recent)} | {first_label} | "
+                f"{_step(to_success, 'not reached')} |"
             )
     return rows
+
+
+def _percent(share: float) -> str:
+    return "n/a" if np.isnan(share) else f"{100 * share:.0f}"
+
+
+def _step(step: float, missing: str) -> str:
+    return f"{step:.0f}" if np.isfinite(step) else missing
 
 
 def aggregate_rows(results: Results, env_ids: list[str]) -> list[str]:
@@ -222,13 +235,14 @@ def _per_seed_section(results: Results, value_maps_per_seed: bool) -> list[str]:
         "",
         "## Per seed",
         "",
-        "Where the last evaluation's episodes ended, and the share of the training episodes (from random starts, "
-        "with exploration) that reached the goal, over the whole run and over its last 100 episodes."
-        + (" The value map of every RFPG seed is `value_maps_per_seed.png`." if value_maps_per_seed else ""),
+        "Where the last evaluation's episodes ended on a lake, the share of the training episodes (with exploration; "
+        "on a lake from random starts) that reached the goal, over the whole run and over its last 100 episodes, and "
+        "the env step at which the first of them reached it: 'none' where exploration never found a target ('n/a': not "
+        "measured)." + (" The value map of every RFPG seed is `value_maps_per_seed.png`." if value_maps_per_seed else ""),
         "",
         f"| algo | env_id | seed | success (%) | goal / hole / time limit (%) | training success (%) "
-        f"| last 100 (%) | steps to {100 * SUCCESS_THRESHOLD:.0f} % |",
-        "|---|---|---|---|---|---|---|---|",
+        f"| last 100 (%) | first target at | steps to {100 * SUCCESS_THRESHOLD:.0f} % |",
+        "|---|---|---|---|---|---|---|---|---|",
         *diagnosis,
     ]
 

@@ -20,9 +20,10 @@ from benchmarks.suite.registry import ALGORITHMS, LAKES, SUCCESS_THRESHOLD, SURV
 # The evaluation curves of a record, the columns of its CSV
 CURVES = ("timesteps", "success_rate", "mean_return", "std_return", "mean_ep_length")
 # The measures of its logs, in its JSON: the wall time per 1000 training steps, the share of the training episodes that
-# reached the goal (over the run and its last 100 episodes) and where the last evaluation's episodes ended (% goal, hole,
-# time limit); NaN where they do not apply
-MEASURES = ("seconds_per_1000", "training_success", "last_outcomes")
+# reached the goal (over the run and its last 100 episodes), the env step at which the first of them reached it, and
+# where the last evaluation's episodes ended (% goal, hole, time limit); NaN where they do not apply
+MEASURES = ("seconds_per_1000", "training_success", "first_training_success", "last_outcomes")
+SCALAR_MEASURES = ("seconds_per_1000", "first_training_success")
 # The records of a suite's finished runs by (algorithm key, env id), in the order of the planned runs
 Results = dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]]
 
@@ -117,19 +118,42 @@ def steps_to_success(timesteps: np.ndarray, success: np.ndarray) -> float:
     return float(timesteps[reached[0]]) if len(reached) else float("nan")
 
 
-def training_success(run: Run, output: Path) -> tuple[float, float]:
-    """Share of the training episodes that reached the goal, over the run and its last 100 episodes (NaN if not logged)."""
+def training_episodes(run: Run, output: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """The length of each training episode and whether it reached the goal, from the Monitor (None if not logged)."""
     folder = zoo_folder(run, output)
     path = None if folder is None else folder / "0.monitor.csv"
     if path is None or not path.is_file():
-        return float("nan"), float("nan")
+        return None
     lines = path.read_text().splitlines()[1:]  # the first line is the Monitor's JSON header
     columns = lines[0].split(",")
     if "is_success" not in columns:
+        return None
+    rows = [row.split(",") for row in lines[1:]]
+    lengths = np.array([int(row[columns.index("l")]) for row in rows], dtype=int)
+    # A bool ("True") on the package's envs, a float ("1.0") on Gymnasium-Robotics' Fetch
+    flags = [row[columns.index("is_success")] for row in rows]
+    return lengths, np.array([flag == "True" or (flag not in ("False", "") and float(flag) > 0) for flag in flags], dtype=bool)
+
+
+def training_success(run: Run, output: Path) -> tuple[float, float]:
+    """Share of the training episodes that reached the goal, over the run and its last 100 episodes (NaN if not logged)."""
+    episodes = training_episodes(run, output)
+    if episodes is None or len(episodes[1]) == 0:
         return float("nan"), float("nan")
-    column = columns.index("is_success")
-    successes = np.array([row.split(",")[column] == "True" for row in lines[1:]], dtype=float)
-    return (float(successes.mean()), float(successes[-100:].mean())) if len(successes) else (float("nan"), float("nan"))
+    successes = episodes[1].astype(float)
+    return float(successes.mean()), float(successes[-100:].mean())
+
+
+def first_training_success(run: Run, output: Path) -> float:
+    """
+    The env step at which the first training episode that reached the goal ended: how long exploration took to find a
+    target (NaN if none did, or if it is not logged).
+    """
+    episodes = training_episodes(run, output)
+    if episodes is None or not episodes[1].any():
+        return float("nan")
+    lengths, successes = episodes
+    return float(np.cumsum(lengths)[np.argmax(successes)])
 
 
 def last_outcomes(run: Run, output: Path) -> tuple[float, float, float]:
@@ -152,6 +176,7 @@ def run_record(run: Run, output: Path) -> dict[str, np.ndarray]:
         **load_evaluations(run, output),
         "seconds_per_1000": np.array(training_seconds_per_1000(run, output)),
         "training_success": np.array(training_success(run, output)),
+        "first_training_success": np.array(first_training_success(run, output)),
         "last_outcomes": np.array(last_outcomes(run, output)),
     }
 
@@ -187,8 +212,9 @@ def load_record(run: Run, output: Path) -> dict[str, np.ndarray] | None:
     values = np.array([[float(value) for value in line.split(",")] for line in lines[1:]]).reshape(-1, len(columns))
     record = {name: values[:, column] for column, name in enumerate(columns)}
     for name in MEASURES:
-        measure = np.array([math.nan if value is None else value for value in saved[name]], dtype=float)
-        record[name] = measure.reshape(()) if name == "seconds_per_1000" else measure
+        # A measure that the record does not hold was not logged for it: NaN
+        measure = np.array([math.nan if value is None else value for value in saved.get(name, [None])], dtype=float)
+        record[name] = measure.reshape(()) if name in SCALAR_MEASURES else measure
     return record
 
 
