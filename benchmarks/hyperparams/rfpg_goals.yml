@@ -4,12 +4,14 @@
 # The protocol of the zoo's FetchReach configs for SAC and TQC + HER (20k steps, [64, 64], gamma 0.95, batch 256,
 # 1,000 warm-up steps, normalize, one gradient step per env step: train_freq 1, where RFPG's default trains every
 # second step); plain epsilon-greedy (random_action_repeat 1): a held random action carries the arm away from goals
-# that are a few steps off. The rest are RFPG's own defaults. w is +1 within Fetch's own 5 cm of the goal
-# (GoalStateQuantityWrapper).
+# that are a few steps off; the one-step value target of eq. 5 (horizon 1): the arm has no failure state for an
+# imagined rollout to see, and each imagined step costs a pass of A-target and P (docs/goals.md, "Imagined horizon").
+# The rest are RFPG's own defaults. w is +1 within Fetch's own 5 cm of the goal (GoalStateQuantityWrapper).
 FetchReach-v4:
   n_timesteps: 20000
   policy: 'MultiInputPolicy'
   train_freq: 1
+  horizon: 1
   batch_size: 256
   learning_starts: 1000
   gamma: 0.95
