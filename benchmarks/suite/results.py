@@ -128,11 +128,12 @@ def training_episodes(run: Run, output: Path) -> tuple[np.ndarray, np.ndarray] |
     columns = lines[0].split(",")
     if "is_success" not in columns:
         return None
+    length, success = columns.index("l"), columns.index("is_success")
     rows = [row.split(",") for row in lines[1:]]
-    lengths = np.array([int(row[columns.index("l")]) for row in rows], dtype=int)
     # A bool ("True") on the package's envs, a float ("1.0") on Gymnasium-Robotics' Fetch
-    flags = [row[columns.index("is_success")] for row in rows]
-    return lengths, np.array([flag == "True" or (flag not in ("False", "") and float(flag) > 0) for flag in flags], dtype=bool)
+    flags = [row[success] for row in rows]
+    reached = [flag == "True" or (flag not in ("False", "") and float(flag) > 0) for flag in flags]
+    return np.array([int(row[length]) for row in rows], dtype=int), np.array(reached, dtype=bool)
 
 
 def training_success(run: Run, output: Path) -> tuple[float, float]:
