@@ -301,6 +301,27 @@ class PredictionNet(BaseModel):
         """:return: the predicted next observation p = P(s, a) (plus ``noise``, as in ``next_observation``)"""
         return self.next_observation(obs, self.predict_delta(obs, actions), noise)
 
+    def predict_candidates(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """
+        P(s, a_j) for several candidate actions a_j of each state: the features of s and their part of the first
+        layer are computed once per state, not once per candidate, as ``forward`` on repeated states would.
+
+        :param obs: shape (batch, *obs_shape)
+        :param actions: shape (batch, n_candidates, action_dim)
+        :return: the predicted next observations, shape (batch * n_candidates, *obs_shape), candidates of a state
+            consecutive
+        """
+        batch_size, n_candidates = actions.shape[:2]
+        features = self.extract_features(obs, self.features_extractor)
+        first = self.delta_net[0]
+        assert isinstance(first, nn.Linear)
+        n_features = features.shape[1]
+        # W [f; a] + b = (W_f f + b) + W_a a
+        hidden = F.linear(features, first.weight[:, :n_features], first.bias).unsqueeze(1)
+        hidden = (hidden + F.linear(actions, first.weight[:, n_features:])).reshape(batch_size * n_candidates, -1)
+        predicted_delta = self.delta_net[1:](hidden) * self.predicted_mask
+        return self.next_observation(obs.repeat_interleave(n_candidates, dim=0), predicted_delta)
+
     def imagine(self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
         """
         One imagined step: p = P(s, a) (plus ``noise``, as in ``next_observation``) and the probability that the step
@@ -468,9 +489,11 @@ class RFPGPolicy(BasePolicy):
         return self.actor(observation)
 
     def set_training_mode(self, mode: bool) -> None:
-        self.actor.set_training_mode(mode)
-        self.value_net.set_training_mode(mode)
-        self.predictor.set_training_mode(mode)
+        # SB3 sets the mode at every env step and every update; walking the modules of a network that is already in
+        # the mode would cost as much as a small network's forward pass
+        for network in (self.actor, self.value_net, self.predictor):
+            if network.training != mode:
+                network.set_training_mode(mode)
         self.training = mode
 
 

@@ -569,8 +569,7 @@ class RFPG(OffPolicyAlgorithm):
         """
         batch_size, n_samples = observations.shape[0], self.n_action_samples
         candidates = th.rand((batch_size, n_samples, get_action_dim(self.action_space)), device=self.device) * 2 - 1
-        repeated_obs = observations.repeat_interleave(n_samples, dim=0)
-        values = value_net(self.predictor(repeated_obs, candidates.reshape(batch_size * n_samples, -1)))
+        values = value_net(self.predictor.predict_candidates(observations, candidates))
         values = values.min(dim=1).values.reshape(batch_size, n_samples)
         best_values, best_idx = values.max(dim=1, keepdim=True)
         return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values

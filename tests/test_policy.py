@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
-from helpers import ENV_ID, NETWORKS, make_model
+from helpers import ENV_ID, NETWORKS, make_model, sample_observations
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
@@ -65,6 +65,30 @@ def test_perfect_predictor_reproduces_next_observation(vec_normalize):
     with th.no_grad():
         predicted = predictor(data.observations, data.actions)
     th.testing.assert_close(predicted, data.next_observations)
+
+
+@pytest.mark.parametrize("net_arch", [[16, 16], []])
+def test_predicted_candidates_are_the_predictions_of_repeated_states(net_arch):
+    # The policy-improvement term rates several actions per state: P's first layer splits into the state's part,
+    # computed once per state, and the action's
+    model = make_model(seed=0, policy_kwargs=dict(net_arch=net_arch))
+    observations = th.as_tensor(sample_observations(8))
+    candidates = th.rand((8, 5, 2)) * 2 - 1
+    with th.no_grad():
+        predicted = model.predictor.predict_candidates(observations, candidates)
+        repeated = model.predictor(observations.repeat_interleave(5, dim=0), candidates.reshape(40, 2))
+    assert predicted.shape == (40, *model.observation_space.shape)
+    th.testing.assert_close(predicted, repeated)
+
+
+def test_training_mode_reaches_every_network():
+    model = make_model(seed=0)
+    for mode in (False, True, True, False):
+        model.policy.set_training_mode(mode)
+        networks = (model.actor, model.value_net, model.predictor)
+        assert all(module.training == mode for network in networks for module in network.modules())
+    # The targets stay in eval mode
+    assert not any(module.training for module in model.actor_target.modules())
 
 
 def test_fused_adam_by_default(tmp_path):
