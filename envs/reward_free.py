@@ -26,14 +26,20 @@ def reached_flag(obs: np.ndarray) -> np.ndarray:
     return obs[..., 0] >= MOUNTAIN_CAR_GOAL_POSITION
 
 
-def make_mountain_car(**kwargs: Any) -> gym.Env:
+def make_mountain_car(power: float = 0.0015, **kwargs: Any) -> gym.Env:
     """
     ``MountainCarContinuous-v0`` with the target "position >= 0.45" and no failure states.
 
     The env itself ends an episode at position >= 0.45 with a velocity >= ``goal_velocity`` (0 by default); a car
     that reaches 0.45 is moving right, so the target and the env's termination are the same states.
+
+    :param power: the force of the engine at full throttle, Gymnasium's 0.0015 by default. A weaker engine needs more
+        swings: with 0.001 and ``max_episode_steps=200``, rocking with the velocity (full throttle in its direction)
+        reaches the flag in about 120 steps, and random actions, held or not, almost never do
     """
-    return StateQuantityWrapper(Continuous_MountainCarEnv(**kwargs), is_target=reached_flag)
+    env = Continuous_MountainCarEnv(**kwargs)
+    env.power = power
+    return StateQuantityWrapper(env, is_target=reached_flag)
 
 
 class LandingOutcome(gym.Wrapper):

@@ -331,6 +331,48 @@ class PredictionNet(BaseModel):
         return self.next_observation(obs, predicted_delta, noise), th.sigmoid(special_logit)
 
 
+class NoveltyNet(BaseModel):
+    """
+    Novelty of a state by random network distillation (RND, Burda et al. 2019): a randomly initialised network f(s)
+    that stays fixed, and a predictor f̂(s) trained to match it on the states the agent has visited. The error
+    ||f̂(s) - f(s)||^2 is large on states unlike those seen, whatever the dynamics: it needs no reward and no target.
+
+    :param observation_space: Observation space
+    :param action_space: Action space (unused, kept for ``BaseModel``)
+    :param net_arch: hidden layer sizes of f and f̂
+    :param features_extractor: features extractor of f and f̂
+    :param features_dim: number of features
+    :param activation_fn: activation function
+    :param normalize_images: whether to normalize images (unused for Box observations)
+    :param n_outputs: size of f's output
+    """
+
+    features_extractor: BaseFeaturesExtractor
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        n_outputs: int = 32,
+    ):
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.random_net = nn.Sequential(*create_mlp(features_dim, n_outputs, net_arch, activation_fn))
+        self.random_net.requires_grad_(False)
+        self.distilled_net = nn.Sequential(*create_mlp(features_dim, n_outputs, net_arch, activation_fn))
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """:return: the distillation error ||f̂(s) - f(s)||^2 / n_outputs of each state, shape (batch, 1)"""
+        features = self.extract_features(obs, self.features_extractor)
+        return (self.distilled_net(features) - self.random_net(features)).pow(2).mean(dim=1, keepdim=True)
+
+
 class RFPGPolicy(BasePolicy):
     """
     Policy class of RFPG: the action network A and its target, the state-value network G and its target,
@@ -355,6 +397,8 @@ class RFPGPolicy(BasePolicy):
     :param n_values: Number of value heads in G; the value target takes their minimum
     :param observation_bounds: ``(low, high)`` of the observations the networks see, when they differ from the
         observation space's bounds (RFPG sets it to ``(-clip_obs, clip_obs)`` under ``VecNormalize``)
+    :param novelty: also build the networks of novelty exploration (RFPG sets it where ``novelty_coef > 0``): the
+        novelty network (``NoveltyNet``), and the novelty value U(s) with its target, value networks of their own
     """
 
     actor: Actor
@@ -362,6 +406,9 @@ class RFPGPolicy(BasePolicy):
     value_net: ValueNet
     value_net_target: ValueNet
     predictor: PredictionNet
+    novelty_net: NoveltyNet | None
+    novelty_value: ValueNet | None
+    novelty_value_target: ValueNet | None
 
     def __init__(
         self,
@@ -377,6 +424,7 @@ class RFPGPolicy(BasePolicy):
         optimizer_kwargs: dict[str, Any] | None = None,
         n_values: int = 2,
         observation_bounds: tuple[float, float] | None = None,
+        novelty: bool = False,
     ):
         check_observation_space(observation_space)
         if optimizer_kwargs is None:
@@ -408,6 +456,7 @@ class RFPGPolicy(BasePolicy):
         self.activation_fn = activation_fn
         self.n_values = n_values
         self.observation_bounds = observation_bounds
+        self.novelty = novelty
         # The flat vector that the networks see, from a goal env's Dict
         self.goal_layout = GoalLayout(observation_space) if isinstance(observation_space, spaces.Dict) else None
         flat_space = observation_space if self.goal_layout is None else self.goal_layout.flat_space
@@ -429,7 +478,14 @@ class RFPGPolicy(BasePolicy):
         self.value_net_target = self.make_value_net()
         self.value_net_target.load_state_dict(self.value_net.state_dict())
 
-        for network in (self.actor, self.value_net, self.predictor):
+        self.novelty_net = self.novelty_value = self.novelty_value_target = None
+        if self.novelty:
+            self.novelty_net = NoveltyNet(**self._net_kwargs("vf")).to(self.device)
+            self.novelty_value = ValueNet(**self._net_kwargs("vf"), n_values=1).to(self.device)
+            self.novelty_value_target = ValueNet(**self._net_kwargs("vf"), n_values=1).to(self.device)
+            self.novelty_value_target.load_state_dict(self.novelty_value.state_dict())
+
+        for network in self.trained_networks:
             network.optimizer = self.optimizer_class(
                 network.parameters(),
                 lr=lr_schedule(1),  # type: ignore[call-arg]
@@ -438,6 +494,16 @@ class RFPGPolicy(BasePolicy):
         # Target networks are always in eval mode
         self.actor_target.set_training_mode(False)
         self.value_net_target.set_training_mode(False)
+        if self.novelty_value_target is not None:
+            self.novelty_value_target.set_training_mode(False)
+
+    @property
+    def trained_networks(self) -> list[BaseModel]:
+        """The networks with an optimizer of their own: A, G and P, and the novelty networks where they are built."""
+        networks: list[BaseModel] = [self.actor, self.value_net, self.predictor]
+        if self.novelty_net is not None and self.novelty_value is not None:
+            networks += [self.novelty_net, self.novelty_value]
+        return networks
 
     def _net_kwargs(self, key: str) -> dict[str, Any]:
         features_extractor = self.features_extractor_class(self.network_observation_space, **self.features_extractor_kwargs)
@@ -469,6 +535,7 @@ class RFPGPolicy(BasePolicy):
                 activation_fn=self.activation_fn,
                 n_values=self.n_values,
                 observation_bounds=self.observation_bounds,
+                novelty=self.novelty,
                 lr_schedule=self._dummy_schedule,  # not needed for loading the policy alone
                 optimizer_class=self.optimizer_class,
                 optimizer_kwargs=self.optimizer_kwargs,
@@ -491,7 +558,7 @@ class RFPGPolicy(BasePolicy):
     def set_training_mode(self, mode: bool) -> None:
         # SB3 sets the mode at every env step and every update; walking the modules of a network that is already in
         # the mode would cost as much as a small network's forward pass
-        for network in (self.actor, self.value_net, self.predictor):
+        for network in self.trained_networks:
             if network.training != mode:
                 network.set_training_mode(mode)
         self.training = mode

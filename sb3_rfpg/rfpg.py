@@ -23,6 +23,7 @@ from sb3_rfpg.policies import (
     Actor,
     MlpPolicy,
     MultiInputPolicy,
+    NoveltyNet,
     PredictionNet,
     RFPGPolicy,
     ValueNet,
@@ -239,6 +240,15 @@ class RFPG(OffPolicyAlgorithm):
         gradient only follows the networks' initialisation, which steers A to wherever that happens to peak instead
         of exploring (a car parked in MountainCar's valley). ``exploration_rate`` applies from then on
         (docs/algorithm.md, "Exploration")
+    :param novelty_coef: weight beta of the novelty value U in the action network's objective: A maximises
+        G(P(s, A(s))) + beta * U(P(s, A(s))) (eq. 4), and the policy-improvement term ranks its sampled actions by the
+        same sum. U(s) is the discounted novelty ahead of s, learned from the error of a random network distillation
+        (``NoveltyNet``), so that A goes where the states are unlike those seen: exploration that keeps going where
+        held random actions never reach a target. The weight decays as targets are stored (``novelty_half_life``), and
+        A acts from ``learning_starts`` on, not randomly until the first outcome (``explore_until_outcome`` is
+        unused). 0 disables it (docs/algorithm.md, "Exploration")
+    :param novelty_half_life: number of stored target transitions after which beta is half of ``novelty_coef``:
+        beta = novelty_coef / (1 + n_targets / novelty_half_life)
     :param imagined_goal_w: on a goal-conditioned task, read the w of each imagined state from the achieved goal that
         P predicts (the env's ``compute_state_quantity``) and end the imagined episode where it is not 0, with that w;
         Ŵ and G still see what it does not (a failure the goals cannot tell, a time limit). False: Ŵ and G alone, as on
@@ -273,6 +283,9 @@ class RFPG(OffPolicyAlgorithm):
     value_net: ValueNet
     value_net_target: ValueNet
     predictor: PredictionNet
+    novelty_net: NoveltyNet | None
+    novelty_value: ValueNet | None
+    novelty_value_target: ValueNet | None
 
     def __init__(
         self,
@@ -300,6 +313,8 @@ class RFPG(OffPolicyAlgorithm):
         outcome_bound: bool = True,
         residual_noise: bool = True,
         explore_until_outcome: bool = True,
+        novelty_coef: float = 0.0,
+        novelty_half_life: float = 10.0,
         imagined_goal_w: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
@@ -325,6 +340,10 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"target_batch_size must be a number of samples >= 0, got {target_batch_size}")
         if horizon < 1:
             raise ValueError(f"horizon must be a positive number of imagined steps, got {horizon}")
+        if novelty_coef < 0:
+            raise ValueError(f"novelty_coef must be a weight >= 0 (0 disables novelty exploration), got {novelty_coef}")
+        if novelty_half_life <= 0:
+            raise ValueError(f"novelty_half_life must be a positive number of target transitions, got {novelty_half_life}")
         if improvement_batch_size is not None and improvement_batch_size < 1:
             raise ValueError(f"improvement_batch_size must be a number of states >= 1 or None, got {improvement_batch_size}")
         super().__init__(
@@ -366,6 +385,10 @@ class RFPG(OffPolicyAlgorithm):
         self.residual_noise = residual_noise
         self.explore_until_outcome = explore_until_outcome
         self.imagined_goal_w = imagined_goal_w
+        self.novelty_coef = novelty_coef
+        self.novelty_half_life = novelty_half_life
+        # Running mean of the batches' novelty, which u(s') is relative to (0: no batch yet)
+        self._novelty_scale = 0.0
         # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
         self._outcome_known = False
         # The random action each env holds, and for how many more steps
@@ -409,7 +432,11 @@ class RFPG(OffPolicyAlgorithm):
                 optimize_memory_usage=self.optimize_memory_usage,
                 **self.replay_buffer_kwargs,
             )
+        # The policy builds the novelty networks where they are used; the caller's policy_kwargs stay as given
+        policy_kwargs = self.policy_kwargs
+        self.policy_kwargs = {**policy_kwargs, "novelty": self.novelty_coef > 0}
         super()._setup_model()
+        self.policy_kwargs = policy_kwargs
         self._create_aliases()
         self.exploration_schedule = FloatSchedule(self.exploration_rate)
         self.current_exploration_rate = self._exploration_rate()
@@ -420,10 +447,13 @@ class RFPG(OffPolicyAlgorithm):
         self.value_net = self.policy.value_net
         self.value_net_target = self.policy.value_net_target
         self.predictor = self.policy.predictor
+        self.novelty_net = self.policy.novelty_net
+        self.novelty_value = self.policy.novelty_value
+        self.novelty_value_target = self.policy.novelty_value_target
 
     def _exploration_rate(self) -> float:
         """epsilon of Algorithm 1 line 6: the schedule's, or 1 while no w != 0 is known (``explore_until_outcome``)."""
-        if self.explore_until_outcome and not self._outcome_known:
+        if self.explore_until_outcome and not self._outcome_known and self.novelty_coef == 0:
             return 1.0
         return self.exploration_schedule(self._current_progress_remaining)
 
@@ -569,10 +599,46 @@ class RFPG(OffPolicyAlgorithm):
         """
         batch_size, n_samples = observations.shape[0], self.n_action_samples
         candidates = th.rand((batch_size, n_samples, get_action_dim(self.action_space)), device=self.device) * 2 - 1
-        values = value_net(self.predictor.predict_candidates(observations, candidates))
-        values = values.min(dim=1).values.reshape(batch_size, n_samples)
+        values = self._action_values(self.predictor.predict_candidates(observations, candidates), value_net)
+        values = values.reshape(batch_size, n_samples)
         best_values, best_idx = values.max(dim=1, keepdim=True)
         return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values
+
+    def _novelty_weight(self) -> float:
+        """beta of the novelty value: ``novelty_coef / (1 + n_targets / novelty_half_life)``, 0 without novelty."""
+        if self.novelty_coef == 0:
+            return 0.0
+        n_targets = len(self.replay_buffer.target_indices())  # type: ignore[union-attr]
+        return self.novelty_coef / (1.0 + n_targets / self.novelty_half_life)
+
+    def _action_values(self, predicted_next: th.Tensor, value_net: ValueNet) -> th.Tensor:
+        """
+        What A maximises at the predicted next states p = P(s, a): G(p) (eq. 4), plus beta * U(p) with novelty
+        exploration, shape (batch, 1).
+        """
+        values = value_net(predicted_next).min(dim=1, keepdim=True).values
+        novelty_weight = self._novelty_weight()
+        if novelty_weight > 0:
+            assert self.novelty_value is not None
+            values = values + novelty_weight * self.novelty_value(predicted_next)
+        return values
+
+    def _novelty_losses(self, sampled: StateQuantitySamples) -> tuple[th.Tensor, th.Tensor]:
+        """
+        The losses of novelty exploration on the sampled transitions: the novelty network distils its random network
+        on the next states s', and U(s) regresses to (1 - gamma) * u(s') + gamma * U-target(s'), where u(s') is the
+        distillation error at s' relative to the running mean of the batches' (1: as novel as the states learned from).
+        Novelty does not end with the episode (as in RND): a state where episodes end is no less worth visiting.
+        """
+        assert self.novelty_net is not None and self.novelty_value is not None and self.novelty_value_target is not None
+        errors = self.novelty_net(sampled.next_observations)
+        with th.no_grad():
+            batch_novelty = errors.mean().item()
+            scale = self._novelty_scale
+            self._novelty_scale = batch_novelty if scale == 0 else 0.99 * scale + 0.01 * batch_novelty
+            novelty = errors / max(self._novelty_scale, 1e-12)
+            targets = (1 - self.gamma) * novelty + self.gamma * self.novelty_value_target(sampled.next_observations)
+        return errors.mean(), F.mse_loss(self.novelty_value(sampled.observations), targets)
 
     def _value_loss(self, values: th.Tensor, targets: th.Tensor) -> th.Tensor:
         """
@@ -592,7 +658,7 @@ class RFPG(OffPolicyAlgorithm):
         """
         policy_actions = self.actor(observations)
         predicted_next = self.predictor(observations, policy_actions, self._draw(residuals, len(observations)))
-        action_values = self.value_net(predicted_next).min(dim=1, keepdim=True).values
+        action_values = self._action_values(predicted_next, self.value_net)
         actor_loss = -action_values.mean()
         if self.n_action_samples > 0:
             n_improved = self.improvement_batch_size or len(observations)
@@ -606,9 +672,10 @@ class RFPG(OffPolicyAlgorithm):
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # Switch to train mode (this affects batch norm / dropout)
         self.policy.set_training_mode(True)
-        self._update_learning_rate([self.actor.optimizer, self.value_net.optimizer, self.predictor.optimizer])
+        self._update_learning_rate([network.optimizer for network in self.policy.trained_networks])
 
         prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
+        novelty_losses, novelty_value_losses = [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
             # Algorithm 1 line 8: n samples (s, a, s', w) from the experience pool, and the extra target transitions
@@ -646,6 +713,16 @@ class RFPG(OffPolicyAlgorithm):
             value_loss.backward()
             self.value_net.optimizer.step()
 
+            if self.novelty_net is not None and self.novelty_value is not None:
+                # Novelty exploration: the novelty network on the states reached, the novelty value U on the transitions
+                novelty_loss, novelty_value_loss = self._novelty_losses(sampled)
+                novelty_losses.append(novelty_loss.item())
+                novelty_value_losses.append(novelty_value_loss.item())
+                for network, loss in ((self.novelty_net, novelty_loss), (self.novelty_value, novelty_value_loss)):
+                    network.optimizer.zero_grad()
+                    loss.backward()
+                    network.optimizer.step()
+
             # Delayed policy updates (policy_delay=1: every step, as in Algorithm 1)
             if self._n_updates % self.policy_delay == 0:
                 # Line 10, eq. 4: optimize the action network A; only A's parameters receive the gradient
@@ -658,6 +735,8 @@ class RFPG(OffPolicyAlgorithm):
                 # Line 12: soft update of G-target and A-target
                 polyak_update(self.value_net.parameters(), self.value_net_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+                if self.novelty_value is not None and self.novelty_value_target is not None:
+                    polyak_update(self.novelty_value.parameters(), self.novelty_value_target.parameters(), self.tau)
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/prediction_loss", np.mean(prediction_losses))
@@ -666,6 +745,10 @@ class RFPG(OffPolicyAlgorithm):
             self.logger.record("train/special_loss", np.mean(special_losses))
         if len(actor_losses) > 0:
             self.logger.record("train/actor_loss", np.mean(actor_losses))
+        if len(novelty_losses) > 0:
+            self.logger.record("train/novelty_loss", np.mean(novelty_losses))
+            self.logger.record("train/novelty_value_loss", np.mean(novelty_value_losses))
+            self.logger.record("train/novelty_weight", self._novelty_weight())
 
     def learn(
         self: SelfRFPG,
@@ -718,8 +801,11 @@ class RFPG(OffPolicyAlgorithm):
             self.replay_buffer.set_env(self.env)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "actor", "actor_target", "value_net", "value_net_target", "predictor"]
+        networks = ["actor", "actor_target", "value_net", "value_net_target", "predictor"]
+        return [*super()._excluded_save_params(), *networks, "novelty_net", "novelty_value", "novelty_value_target"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts = ["policy", "actor.optimizer", "value_net.optimizer", "predictor.optimizer"]
+        if self.novelty_coef > 0:
+            state_dicts += ["novelty_net.optimizer", "novelty_value.optimizer"]
         return state_dicts, []

@@ -77,6 +77,8 @@ NON_DEFAULT_ARGUMENTS = dict(
     residual_noise=False,
     explore_until_outcome=False,
     imagined_goal_w=False,
+    novelty_coef=0.5,
+    novelty_half_life=3.0,
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -127,6 +129,11 @@ def test_save_load_keeps_every_constructor_argument(tmp_path):
     assert loaded.replay_buffer.buffer_size == 5_000
     assert loaded.value_net.n_values == 3 and loaded.value_net(th.zeros((1, 2))).shape == (1, 3)
     assert loaded.actor.optimizer.param_groups[0]["lr"] == 5e-4
+    # The novelty networks, their optimizers and the novelty scale are restored
+    assert loaded.novelty_net is not None and loaded._novelty_scale == model._novelty_scale > 0
+    for name in ("novelty_net", "novelty_value"):
+        saved, restored = getattr(model, name).optimizer.state_dict(), getattr(loaded, name).optimizer.state_dict()
+        assert nested_equal(saved["state"], restored["state"]), name
     loaded.set_env(gym.make(ENV_ID))
     loaded.learn(50)
     assert loaded.ep_info_buffer.maxlen == 10
