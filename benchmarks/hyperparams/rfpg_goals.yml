@@ -5,8 +5,11 @@
 # 1,000 warm-up steps, normalize, one gradient step per env step: train_freq 1, where RFPG's default trains every
 # second step); plain epsilon-greedy (random_action_repeat 1): a held random action carries the arm away from goals
 # that are a few steps off; the one-step value target of eq. 5 (horizon 1): the arm has no failure state for an
-# imagined rollout to see, and each imagined step costs a pass of A-target and P (docs/goals.md, "Imagined horizon").
-# The rest are RFPG's own defaults. w is +1 within Fetch's own 5 cm of the goal (GoalStateQuantityWrapper).
+# imagined rollout to see, and each imagined step costs a pass of A-target and P (docs/goals.md, "Imagined horizon");
+# the normalised observation itself as the networks' features (n_frequencies 0): under VecNormalize the Fourier
+# features' octaves are set by the clip bounds, not by where the observations lie, and the arm's values have no edge for
+# them to draw (docs/goals.md, "Features"). The rest are RFPG's own defaults. w is +1 within Fetch's own 5 cm of the
+# goal (GoalStateQuantityWrapper).
 FetchReach-v4:
   n_timesteps: 20000
   policy: 'MultiInputPolicy'
@@ -17,7 +20,7 @@ FetchReach-v4:
   gamma: 0.95
   random_action_repeat: 1
   normalize: True
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(n_frequencies=0))"
   env_wrapper: sb3_rfpg.GoalStateQuantityWrapper
 
 # The goal lake reports w itself (+1 in the goal's cell, -1 in a hole) and has compute_state_quantity
