@@ -16,8 +16,9 @@ median over rounds and the ratios RFPG / other (``--reference``: another row / o
 ``benchmarks/results/speed.md``::
 
     python -m benchmarks.speed --rounds 3 --env-steps 1000 --gradient-steps 1000
-    python -m benchmarks.speed --algos 'RFPG (relabelled goals)' 'RFPG (relabelled goals, train_freq=1, horizon=1)' \\
+    python -m benchmarks.speed --algos 'RFPG (relabelled goals)' "RFPG (relabelled goals, FetchReach's settings)" \\
         'SAC + HER' 'TQC + HER' --reference 'RFPG (relabelled goals)' --output benchmarks/results/speed_goals.md
+    python -m benchmarks.speed --algos 'RFPG' 'RFPG (novelty_coef=1)' 'DDPG' --output benchmarks/results/speed_novelty.md
 """
 
 import argparse
@@ -53,8 +54,14 @@ GOAL_ENV = {"goal_env": True}
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
     "RFPG (relabelled goals)": (RFPG, GOAL_ENV),
-    # FetchReach's config (rfpg_goals.yml): a gradient step per env step, the one-step value target
-    "RFPG (relabelled goals, train_freq=1, horizon=1)": (RFPG, {**GOAL_ENV, "train_freq": 1, "horizon": 1}),
+    # FetchReach's config (rfpg_goals.yml): a gradient step per env step, the one-step value target, the normalised
+    # observation without Fourier features
+    "RFPG (relabelled goals, FetchReach's settings)": (
+        RFPG,
+        {**GOAL_ENV, "train_freq": 1, "horizon": 1, "policy_kwargs": {"features_extractor_kwargs": {"n_frequencies": 0}}},
+    ),
+    # Novelty exploration: the novelty network and the novelty value U, trained at every gradient step
+    "RFPG (novelty_coef=1)": (RFPG, {"novelty_coef": 1.0}),
     # Version 0.7's defaults: one gradient step per env step
     "RFPG 0.7 (train_freq=1)": (RFPG, {"train_freq": 1}),
     # The defaults that 0.6 added, each left out: the residual noise, the outcome bound, the Fourier features

@@ -626,19 +626,29 @@ class RFPG(OffPolicyAlgorithm):
     def _novelty_losses(self, sampled: StateQuantitySamples) -> tuple[th.Tensor, th.Tensor]:
         """
         The losses of novelty exploration on the sampled transitions: the novelty network distils its random network
-        on the next states s', and U(s) regresses to (1 - gamma) * u(s') + gamma * U-target(s'), where u(s') is the
-        distillation error at s' relative to the running mean of the batches' (1: as novel as the states learned from).
-        Novelty does not end with the episode (as in RND): a state where episodes end is no less worth visiting.
+        on the next states s', and U(s) regresses to ``_novelty_value_targets``.
         """
-        assert self.novelty_net is not None and self.novelty_value is not None and self.novelty_value_target is not None
+        assert self.novelty_net is not None and self.novelty_value is not None
         errors = self.novelty_net(sampled.next_observations)
         with th.no_grad():
-            batch_novelty = errors.mean().item()
-            scale = self._novelty_scale
-            self._novelty_scale = batch_novelty if scale == 0 else 0.99 * scale + 0.01 * batch_novelty
-            novelty = errors / max(self._novelty_scale, 1e-12)
-            targets = (1 - self.gamma) * novelty + self.gamma * self.novelty_value_target(sampled.next_observations)
+            targets = self._novelty_value_targets(errors, sampled.next_observations)
         return errors.mean(), F.mse_loss(self.novelty_value(sampled.observations), targets)
+
+    def _novelty_value_targets(self, errors: th.Tensor, next_observations: th.Tensor) -> th.Tensor:
+        """
+        U's targets (1 - gamma) * u(s') + gamma * U-target(s'), where u(s') is the distillation error at s' relative to
+        the running mean of the batches' errors (1: as novel as the states learned from), shape (batch, 1). Novelty
+        does not end with the episode (as in RND): a state where episodes end is no less worth visiting. Must be called
+        under ``th.no_grad()``; updates the running mean.
+
+        :param errors: the novelty network's error at each s', shape (batch, 1)
+        """
+        assert self.novelty_value_target is not None
+        batch_novelty = errors.mean().item()
+        scale = self._novelty_scale
+        self._novelty_scale = batch_novelty if scale == 0 else 0.99 * scale + 0.01 * batch_novelty
+        novelty = errors / max(self._novelty_scale, 1e-12)
+        return (1 - self.gamma) * novelty + self.gamma * self.novelty_value_target(next_observations)
 
     def _value_loss(self, values: th.Tensor, targets: th.Tensor) -> th.Tensor:
         """

@@ -72,6 +72,7 @@ def test_learns_the_long_lake():
     assert holds_for_most(lambda seed: long_lake_success(seed) >= 0.8, LONG_LAKE_SEEDS)
 
 
+@pytest.mark.slow
 def test_one_step_targets_are_too_slow_for_the_long_lake():
     # The check above can fail: with one-step value targets the goal's value has not reached the start by then
     assert holds_for_most(lambda seed: long_lake_success(seed, horizon=1) < 0.5, LONG_LAKE_SEEDS)
@@ -119,3 +120,37 @@ def test_relabelled_goals_learn_the_goal_lake_sooner():
         return goal_lake_success(seed) >= without + 0.15
 
     assert holds_for_most(relabelling_helps, GOAL_LAKE_SEEDS)
+
+
+def weak_valley_success(seed: int, n_steps: int, n_episodes: int = 10, **kwargs) -> tuple[float, int]:
+    """
+    MountainCar with a weaker engine (power 0.001) and 200 steps: rocking with the velocity reaches the flag in about
+    120 steps, and random actions, held or not, almost never do.
+
+    :return: the deterministic policy's success, and the training episodes that reached the flag
+    """
+    env = gym.make("RewardFreeMountainCarContinuous-v0", power=0.001, max_episode_steps=200)
+    model = RFPG("MlpPolicy", env, seed=seed, policy_kwargs=dict(net_arch=[64, 64]), **kwargs).learn(n_steps)
+    n_reached = len(model.replay_buffer.target_indices())
+    eval_env = gym.make("RewardFreeMountainCarContinuous-v0", power=0.001, max_episode_steps=200)
+    successes = 0
+    for episode in range(n_episodes):
+        obs, _ = eval_env.reset(seed=1000 + episode)
+        terminated = truncated = False
+        while not (terminated or truncated):
+            obs, _, terminated, truncated, info = eval_env.step(model.predict(obs, deterministic=True)[0])
+        successes += info["is_success"]
+    return successes / n_episodes, n_reached
+
+
+@pytest.mark.slow
+def test_novelty_reaches_the_flag_of_the_weak_valley():
+    # Seed 0 reaches the flag in training after about 11,000 steps and its policy is at 90 % at 15,000
+    success, n_reached = weak_valley_success(seed=0, n_steps=16_000, novelty_coef=1.0)
+    assert n_reached > 0 and success >= 0.8
+
+
+@pytest.mark.slow
+def test_held_random_actions_never_reach_the_flag_of_the_weak_valley():
+    # The check above can fail: with the default exploration every action is random until the first outcome
+    assert weak_valley_success(seed=0, n_steps=16_000) == (0.0, 0)
