@@ -11,6 +11,7 @@ import matplotlib
 import numpy as np
 import optuna
 import pytest
+import rl_zoo3
 import yaml
 
 from benchmarks import planner, speed, suite
@@ -29,7 +30,9 @@ ENV_IDS = [LAKE, "ContinuousFrozenLake8x8-v0"]
 CONFIGS = sorted(path.stem for path in HYPERPARAMS.glob("*.yml"))
 # The goal-conditioned tasks' configs follow the zoo's FetchReach protocol, not the lakes' (test_goal_configs)
 GOAL_CONFIGS = [config for config in CONFIGS if config.endswith("_goals")]
-LAKE_CONFIGS = [config for config in CONFIGS if config not in GOAL_CONFIGS]
+# The zoo's tuned settings for Gymnasium's tasks, where it has them (test_zoo_tuned_configs)
+ZOO_CONFIGS = ["sac_env"]
+LAKE_CONFIGS = [config for config in CONFIGS if config not in (*GOAL_CONFIGS, *ZOO_CONFIGS)]
 # SAC under DDPG's reward designs (the rewards_sac suite); sac_goal.yml is also the horizon suite's, on both lakes
 SAC_DESIGNS = ("sac_shaped", "sac_shaped_weak", "sac_shaped_l1", "sac_goal_w3", "sac_potential")
 ENVIRON = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
@@ -66,9 +69,12 @@ def test_hyperparams_files(config):
             noise = ("ornstein-uhlenbeck", 0.5) if config.endswith("_ou") else ("normal", 0.1)
             assert (entry["noise_type"], entry["noise_std"]) == noise
         if config == "rfpg":
-            # Everything else is RFPG's own default (rfpg_ou.yml is the tuned variant)
+            # Everything else is RFPG's own default (rfpg_ou.yml is the tuned variant), but for plain epsilon-greedy on
+            # the tasks whose only outcome is a failure (docs/algorithm.md, "Survival tasks")
             protocol = {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs"}
-            assert set(entry) <= protocol | {"gamma"}
+            survival = {"random_action_repeat"} if env_id in suite.SURVIVAL_ENVS else set()
+            assert set(entry) <= protocol | {"gamma"} | survival
+            assert entry.get("random_action_repeat", 1) == 1
         if env_id in suite.LAKES:
             assert entry["learning_starts"] == 1000
             assert entry["n_timesteps"] == (20_000 if env_id in (LAKE, suite.GOAL_LAKES[LAKE]) else 40_000)
@@ -79,6 +85,15 @@ def test_hyperparams_files(config):
             assert entry["env_kwargs"].get("reward", "sparse") == reward
         else:
             assert env_id.startswith("RewardFree") and "env_kwargs" not in entry
+
+
+def test_zoo_tuned_configs():
+    # SAC's MountainCar entry is the zoo's tuned one; the zoo has no continuous CartPole, which has the suite's protocol
+    zoo = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / "sac.yml").read_text())
+    sac_env = yaml.safe_load((HYPERPARAMS / "sac_env.yml").read_text())
+    assert sac_env[suite.MOUNTAIN_CAR] == zoo["MountainCarContinuous-v0"]
+    protocol = {"n_timesteps": 20_000, "policy": "MlpPolicy", "batch_size": 256, "learning_starts": 1000}
+    assert sac_env[suite.CARTPOLE] == {**protocol, "policy_kwargs": "dict(net_arch=[64, 64])"}
 
 
 @pytest.mark.parametrize("config", SAC_DESIGNS)

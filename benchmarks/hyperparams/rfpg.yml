@@ -29,11 +29,15 @@ RewardFreeMountainCarContinuous-v0:
   learning_starts: 1000
   policy_kwargs: "dict(net_arch=[64, 64])"
 
+# Plain epsilon-greedy (random_action_repeat 1): a push held for tens of steps drops the pole, so with held random
+# actions the training episodes end long before the cart can drift off the track, and G never learns that failure
+# (docs/algorithm.md, "Survival tasks")
 RewardFreeCartPoleContinuous-v1:
   n_timesteps: 20000
   policy: 'MlpPolicy'
   batch_size: 256
   learning_starts: 1000
+  random_action_repeat: 1
   policy_kwargs: "dict(net_arch=[64, 64])"
 
 # learning_starts as the zoo's DDPG and TD3 on LunarLanderContinuous-v3

@@ -147,6 +147,7 @@ ALGORITHMS = {
     # Gymnasium's own tasks, reward-free (envs/reward_free.py): the baselines train on the env's reward
     "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg.yml"),
     "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou.yml"),
+    "sac_env": Algorithm("SAC (env reward, the zoo's where it has a config)", "sac", "sac_env.yml"),
     "rfpg_ou": Algorithm("RFPG (OU noise 0.5, gamma 0.99)", "rfpg", "rfpg_ou.yml"),
     # Goal-conditioned tasks (goal_suite): RFPG with relabelled goals, its two ablations, and SAC and TQC + HER with the
     # zoo's FetchReach settings (and, on PointMaze, which the zoo has no config for, gamma 0.99 and [256, 256])
@@ -261,9 +262,9 @@ SUITES = {
     ),
     # Reward-free on Gymnasium's own tasks: RFPG reads only w, the baselines the env's reward
     "gym": Suite(
-        ("rfpg", "rfpg_ou", "ddpg_env", "ddpg_ou"),
+        ("rfpg", "rfpg_ou", "ddpg_env", "ddpg_ou", "sac_env"),
         (MOUNTAIN_CAR, CARTPOLE),
-        (0, 1, 2),
+        (0, 1, 2, 3, 4),
         {MOUNTAIN_CAR: 50_000, CARTPOLE: 20_000},
         n_evaluations=10,
         eval_episodes=10,
