@@ -17,6 +17,7 @@ import yaml
 from benchmarks import planner, speed, suite
 from benchmarks.enjoy import main as enjoy_main
 from benchmarks.goal_envs import IsSuccessInfoWrapper
+from benchmarks.suite.plots import plot_training_success
 from benchmarks.train import main as train_main
 from benchmarks.train import with_default_config
 from benchmarks.zoo import HYPERPARAMS, register_rfpg, sample_rfpg_params
@@ -283,7 +284,13 @@ def test_suite_smoke(tmp_path, capsys):
     # A task: a random lake, trained and evaluated on its own map
     assert f"| RFPG | {suite.SMOKE_LAKE} | 400 | 1 |" in summary
     assert "## Per seed" in summary and f"| RFPG | {suite.SMOKE_LAKE} | 0 |" in summary
-    figures = ("learning_curves.png", "value_map.png", "value_maps_per_seed.png", "performance_profile.png")
+    figures = (
+        "learning_curves.png",
+        "training_success.png",
+        "value_map.png",
+        "value_maps_per_seed.png",
+        "performance_profile.png",
+    )
     for name in (*figures, f"evaluations/rfpg_{LAKE}_seed0.csv"):
         assert (tmp_path / name).stat().st_size > 0
     header = (tmp_path / "evaluations" / f"ddpg_{LAKE}_seed0.csv").read_text().splitlines()[0]
@@ -386,6 +393,39 @@ def test_per_seed_diagnosis(tmp_path):
     (folder / "0.monitor.csv").write_text("\n".join(monitor) + "\n")
     (row,) = suite.diagnosis_rows({(run.key, run.env_id): [(run, suite.run_record(run, tmp_path))]})
     assert row == f"| RFPG | {LAKE} | {run.seed} | 50 | 50 / 25 / 25 | 25 | 50 | 1510 | not reached |"
+
+
+def test_training_success_over_the_run(tmp_path):
+    # 20,000 steps in tenths of 2,000: 200 episodes of 10 steps in the first, none in the second, then one of 500 steps
+    # that ends on step 2,500 and reached the goal; the curve is kept in the record and drawn
+    run = next(run for run in suite.plan(suite.SUITES["paper"]) if run.key == "rfpg" and run.env_id == LAKE)
+    assert run.n_timesteps == 20_000
+    folder = run.folder(tmp_path) / run.algorithm.algo / f"{run.env_id}_1"
+    folder.mkdir(parents=True)
+    flags = [False] * 150 + [True] * 50
+    monitor = ['#{"t_start": 0.0, "env_id": "ContinuousFrozenLake-v0"}', "r,l,t,is_success"]
+    monitor += [f"{int(success)},10,{i}.0,{success}" for i, success in enumerate(flags)]
+    monitor += ["1,500,200.0,True"]
+    (folder / "0.monitor.csv").write_text("\n".join(monitor) + "\n")
+    curve = suite.training_success_curve(run, tmp_path)
+    np.testing.assert_array_equal(curve[:2], [0.25, 1.0])
+    assert np.isnan(curve[2:]).all()
+    np.savez(
+        folder / "evaluations.npz",
+        timesteps=np.array([10_000, 20_000]),
+        results=np.zeros((2, 2)),
+        ep_lengths=np.full((2, 2), 100),
+        successes=np.zeros((2, 2)),
+    )
+    suite.save_record(run, tmp_path, suite.run_record(run, tmp_path))
+    record = suite.load_record(run, tmp_path)
+    assert record is not None
+    np.testing.assert_array_equal(record["training_success_curve"], curve)
+    assert plot_training_success({(run.key, run.env_id): [(run, record)]}, tmp_path / "training_success.png")
+    assert (tmp_path / "training_success.png").stat().st_size > 0
+    # A record written before the curve was measured has none: nothing to draw
+    record["training_success_curve"] = np.array([np.nan])
+    assert not plot_training_success({(run.key, run.env_id): [(run, record)]}, tmp_path / "none.png")
 
 
 def test_per_seed_diagnosis_off_the_lakes(tmp_path):

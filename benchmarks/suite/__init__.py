@@ -56,6 +56,7 @@ from benchmarks.suite.results import (
     save_record,
     steps_to_success,
     training_success,
+    training_success_curve,
 )
 from benchmarks.suite.runner import execute
 from benchmarks.suite.statistics import iqm_with_ci
@@ -108,5 +109,6 @@ __all__ = [
     "steps_to_success",
     "summary_rows",
     "training_success",
+    "training_success_curve",
     "value_and_prediction_error",
 ]

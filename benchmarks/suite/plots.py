@@ -1,6 +1,7 @@
 """
-The report's figures: learning curves, the value maps of RFPG's G with the prediction error of its P, the success per
-reward design and rliable's performance profiles. ``plot_figures`` draws those of a suite.
+The report's figures: learning curves, the training episodes that reached a target, the value maps of RFPG's G with
+the prediction error of its P, the success per reward design and rliable's performance profiles. ``plot_figures``
+draws those of a suite.
 """
 
 from pathlib import Path
@@ -9,6 +10,7 @@ import numpy as np
 
 from benchmarks.suite.registry import ALGORITHMS, LAKES, MAX_PLOT_COLUMNS, MAX_VALUE_MAPS, Run, Suite
 from benchmarks.suite.results import (
+    TRAINING_SUCCESS_BINS,
     Results,
     evaluation_curves,
     final_scores,
@@ -72,6 +74,55 @@ def plot_learning_curves(results: Results, path: Path, lakes: bool = True) -> No
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)
+
+
+def plot_training_success(results: Results, path: Path) -> bool:
+    """
+    The share of the training episodes that reached a target over each tenth of the run, mean over the seeds that
+    logged it: how soon exploration finds the targets, and how often the training episodes get there later on.
+
+    :return: whether any run logged it (nothing is drawn otherwise)
+    """
+    curves: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
+    for (key, env_id), runs in results.items():
+        logged = [record["training_success_curve"] for _, record in runs]
+        logged = [curve for curve in logged if len(curve) == TRAINING_SUCCESS_BINS and not np.isnan(curve).all()]
+        if logged:
+            n_timesteps = runs[0][0].n_timesteps
+            steps = n_timesteps * np.arange(1, TRAINING_SUCCESS_BINS + 1) / TRAINING_SUCCESS_BINS
+            stacked = np.stack(logged)
+            # A tenth in which no seed's episode ended stays NaN, a gap in the line
+            n_logged = np.isfinite(stacked).sum(axis=0)
+            share = np.where(n_logged > 0, np.nansum(stacked, axis=0) / np.maximum(n_logged, 1), np.nan)
+            curves[key, env_id] = steps, 100 * share
+    if not curves:
+        return False
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    env_ids = list(dict.fromkeys(env_id for _, env_id in curves))
+    n_cols = min(len(env_ids), MAX_PLOT_COLUMNS)
+    n_rows = -(-len(env_ids) // n_cols)
+    figure, axes = plt.subplots(n_rows, n_cols, figsize=(5.5 * n_cols, 3.5 * n_rows), squeeze=False)
+    for axis in axes.ravel()[len(env_ids) :]:
+        axis.set_axis_off()
+    for (key, env_id), (steps, share) in curves.items():
+        axis = axes.ravel()[env_ids.index(env_id)]
+        axis.plot(steps, share, marker="o", label=ALGORITHMS[key].label)
+        axis.set_title(env_id)
+    for axis in axes.ravel()[: len(env_ids)]:
+        axis.set_xlabel("env steps (end of each tenth of the run)")
+        axis.set_ylabel("training episodes at a target (%)")
+        axis.set_ylim(-2, 102)
+        axis.grid(alpha=0.3)
+        axis.legend(loc="best", fontsize=8)
+    figure.suptitle("Training episodes at a target, mean over seeds", fontsize=10)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return True
 
 
 def _draw_lake(axis, env) -> None:
@@ -271,6 +322,8 @@ def plot_figures(suite: Suite, results: Results, output: Path, lakes: bool) -> l
         plot_reward_designs(success, rfpg or None, output / "reward_designs.png")
     plot_learning_curves(results, output / "learning_curves.png", lakes)
     figures = [("learning_curves.png", "learning curves")]
+    if plot_training_success(results, output / "training_success.png"):
+        figures.append(("training_success.png", "training episodes that reached a target"))
     rfpg_lake_runs = [run for (key, _), runs in results.items() if key == "rfpg" for run, _ in runs if run.gym_id in LAKES]
     maps_drawable = all(is_done(run, output) for run in rfpg_lake_runs)
     for name, plot, caption in (

@@ -227,7 +227,7 @@ def _reward_design_section(suite: Suite, results: Results) -> list[str]:
     ]
 
 
-def _per_seed_section(results: Results, value_maps_per_seed: bool) -> list[str]:
+def _per_seed_section(results: Results, figures: set[str]) -> list[str]:
     diagnosis = diagnosis_rows(results)
     if not diagnosis:
         return []
@@ -238,7 +238,9 @@ def _per_seed_section(results: Results, value_maps_per_seed: bool) -> list[str]:
         "Where the last evaluation's episodes ended on a lake, the share of the training episodes (with exploration; "
         "on a lake from random starts) that reached the goal, over the whole run and over its last 100 episodes, and "
         "the env step at which the first of them reached it: 'none' where exploration never found a target ('n/a': not "
-        "measured)." + (" The value map of every RFPG seed is `value_maps_per_seed.png`." if value_maps_per_seed else ""),
+        "measured)."
+        + (" `training_success.png` has the share over each tenth of the run." if "training_success.png" in figures else "")
+        + (" The value map of every RFPG seed is `value_maps_per_seed.png`." if "value_maps_per_seed.png" in figures else ""),
         "",
         f"| algo | env_id | seed | success (%) | goal / hole / time limit (%) | training success (%) "
         f"| last 100 (%) | first target at | steps to {100 * SUCCESS_THRESHOLD:.0f} % |",
@@ -277,7 +279,7 @@ def summary_markdown(
         *_aggregate_section(results, env_ids, lakes),
         *_improvement_section(results, env_ids),
         *_reward_design_section(suite, results),
-        *_per_seed_section(results, any(name == "value_maps_per_seed.png" for name, _ in figures)),
+        *_per_seed_section(results, {name for name, _ in figures}),
     ]
     if figures:
         lines += ["", *(f"![{caption}]({name})" for name, caption in figures)]

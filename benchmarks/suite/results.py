@@ -20,9 +20,11 @@ from benchmarks.suite.registry import ALGORITHMS, LAKES, SUCCESS_THRESHOLD, SURV
 # The evaluation curves of a record, the columns of its CSV
 CURVES = ("timesteps", "success_rate", "mean_return", "std_return", "mean_ep_length")
 # The measures of its logs, in its JSON: the wall time per 1000 training steps, the share of the training episodes that
-# reached the goal (over the run and its last 100 episodes), the env step at which the first of them reached it, and
-# where the last evaluation's episodes ended (% goal, hole, time limit); NaN where they do not apply
-MEASURES = ("seconds_per_1000", "training_success", "first_training_success", "last_outcomes")
+# reached the goal (over the run and its last 100 episodes, and over each of its TRAINING_SUCCESS_BINS parts), the env
+# step at which the first of them reached it, and where the last evaluation's episodes ended (% goal, hole, time
+# limit); NaN where they do not apply
+MEASURES = ("seconds_per_1000", "training_success", "training_success_curve", "first_training_success", "last_outcomes")
+TRAINING_SUCCESS_BINS = 10
 SCALAR_MEASURES = ("seconds_per_1000", "first_training_success")
 # The records of a suite's finished runs by (algorithm key, env id), in the order of the planned runs
 Results = dict[tuple[str, str], list[tuple[Run, dict[str, np.ndarray]]]]
@@ -145,6 +147,23 @@ def training_success(run: Run, output: Path) -> tuple[float, float]:
     return float(successes.mean()), float(successes[-100:].mean())
 
 
+def training_success_curve(run: Run, output: Path) -> np.ndarray:
+    """
+    Share of the training episodes that reached the goal over each tenth of the run (``TRAINING_SUCCESS_BINS``): the
+    episodes that ended in it. NaN where none ended there, or where it is not logged.
+    """
+    curve = np.full(TRAINING_SUCCESS_BINS, np.nan)
+    episodes = training_episodes(run, output)
+    if episodes is None:
+        return curve
+    lengths, successes = episodes
+    ends = np.cumsum(lengths)
+    bins = np.minimum((ends - 1) * TRAINING_SUCCESS_BINS // run.n_timesteps, TRAINING_SUCCESS_BINS - 1)
+    for part in np.unique(bins):
+        curve[part] = successes[bins == part].mean()
+    return curve
+
+
 def first_training_success(run: Run, output: Path) -> float:
     """
     The env step at which the first training episode that reached the goal ended: how long exploration took to find a
@@ -177,6 +196,7 @@ def run_record(run: Run, output: Path) -> dict[str, np.ndarray]:
         **load_evaluations(run, output),
         "seconds_per_1000": np.array(training_seconds_per_1000(run, output)),
         "training_success": np.array(training_success(run, output)),
+        "training_success_curve": training_success_curve(run, output),
         "first_training_success": np.array(first_training_success(run, output)),
         "last_outcomes": np.array(last_outcomes(run, output)),
     }
