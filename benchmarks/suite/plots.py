@@ -90,10 +90,8 @@ def plot_training_success(results: Results, path: Path) -> bool:
         if logged:
             n_timesteps = runs[0][0].n_timesteps
             steps = n_timesteps * np.arange(1, TRAINING_SUCCESS_BINS + 1) / TRAINING_SUCCESS_BINS
-            stacked = np.stack(logged)
             # A tenth in which no seed's episode ended stays NaN, a gap in the line
-            n_logged = np.isfinite(stacked).sum(axis=0)
-            share = np.where(n_logged > 0, np.nansum(stacked, axis=0) / np.maximum(n_logged, 1), np.nan)
+            share = np.ma.masked_invalid(np.stack(logged)).mean(axis=0).filled(np.nan)
             curves[key, env_id] = steps, 100 * share
     if not curves:
         return False
