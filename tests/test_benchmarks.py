@@ -513,6 +513,9 @@ def test_goal_configs(config):
             # The zoo's FetchReach protocol, every algorithm alike
             assert (entry["batch_size"], entry["learning_starts"], entry["gamma"]) == (256, 1000, 0.95)
             assert eval(entry["policy_kwargs"])["net_arch"] == [64, 64]
+        else:
+            # The suite's PointMaze networks, every algorithm alike
+            assert eval(entry["policy_kwargs"])["net_arch"] == [256, 256]
         assert entry.get("normalize", False) == (env_id != suite.TASKS[suite.RANDOM_GOAL_LAKE].env_id)
         wrapper = entry.get("env_wrapper")
         if config == "rfpg_goals":

@@ -37,11 +37,13 @@ ContinuousFrozenLakeGoal-v0:
 
 # PointMaze (Gymnasium-Robotics): a new start and goal cell in every episode; the suite's tasks end the episode at the
 # goal (continuing_task=False) and w is +1 within the env's own success radius, 0.45. The zoo has no PointMaze config:
-# RFPG's defaults (gamma 0.99, held random actions, [64, 64]) with normalize, as on Fetch
+# RFPG's defaults (gamma 0.99, held random actions) with normalize and the normalised observation itself as the
+# networks' features, as on Fetch, and the [256, 256] networks of the suite's SAC and TQC + HER on PointMaze
 PointMaze_UMaze-v3: &point-maze
   n_timesteps: 30000
   policy: 'MultiInputPolicy'
   normalize: True
+  policy_kwargs: "dict(net_arch=[256, 256], features_extractor_kwargs=dict(n_frequencies=0))"
   env_wrapper:
     - sb3_rfpg.GoalStateQuantityWrapper:
         distance_threshold: 0.45
