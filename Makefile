@@ -6,6 +6,8 @@ TORCH ?= torch==2.13.0
 BIN := $(VENV)/bin
 SUITE ?= quick
 JOBS ?= 2
+# pytest-xdist workers for the tests: one per CPU (each test uses one torch thread)
+TEST_JOBS ?= auto
 
 .PHONY: test test-all lint format type bench docs clean
 
@@ -19,10 +21,10 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	touch $@
 
 test: $(VENV)/.installed
-	$(BIN)/python -m pytest -m "not slow" -q --durations=15
+	$(BIN)/python -m pytest -m "not slow" -q --durations=15 -n $(TEST_JOBS) --dist worksteal
 
 test-all: $(VENV)/.installed
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist worksteal
 
 lint: $(VENV)/.installed
 	$(BIN)/ruff check .
