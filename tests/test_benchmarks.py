@@ -451,6 +451,31 @@ def test_per_seed_diagnosis_off_the_lakes(tmp_path):
     assert row == f"| RFPG | {runs[0].env_id} | 0 | 0 | n/a | 0 | 0 | none | not reached |"
 
 
+def test_aggregates_cover_the_envs_that_two_algorithms_finished():
+    # An env that one algorithm alone has finished (RFPG on C) is left out of the aggregate, instead of dropping SAC
+    from benchmarks.suite.report import aggregate_rows, improvement_rows
+    from benchmarks.suite.results import compared_env_ids
+
+    def runs(*success):
+        return [(None, {"success_rate": np.array([0.0, rate])}) for rate in success]
+
+    results = {
+        ("rfpg_goals", "A"): runs(1.0, 0.9),
+        ("sac_her_goals", "A"): runs(0.5, 0.7),
+        ("rfpg_goals", "B"): runs(1.0, 1.0),
+        ("sac_her_goals", "B"): runs(0.8, 0.6),
+        ("rfpg_goals", "C"): runs(0.5, 0.5),
+    }
+    assert compared_env_ids(results) == ["A", "B"]
+    rows = aggregate_rows(results, compared_env_ids(results))
+    assert [row.split(" | ")[:3] for row in rows] == [["| RFPG (relabelled goals)", "2", "2"], ["| SAC + HER", "2", "2"]]
+    # The goal suite's RFPG is the one the others are compared with
+    (row,) = improvement_rows(results, compared_env_ids(results))
+    assert row.startswith("| SAC + HER | 2 | 1.00")
+    # With one algorithm, every env it finished
+    assert compared_env_ids({key: value for key, value in results.items() if key[0] == "rfpg_goals"}) == ["A", "B", "C"]
+
+
 def test_planner_path_goes_around_the_holes():
     desc = np.array([list("SFF"), list("HHF"), list("GFF")])
     # No diagonal step past a hole's corner: the only way is round the right-hand side

@@ -12,6 +12,7 @@ from benchmarks.suite.registry import ALGORITHMS, LAKES, MAX_PLOT_COLUMNS, MAX_V
 from benchmarks.suite.results import (
     TRAINING_SUCCESS_BINS,
     Results,
+    compared_env_ids,
     evaluation_curves,
     final_scores,
     finished_env_ids,
@@ -333,7 +334,7 @@ def plot_figures(suite: Suite, results: Results, output: Path, lakes: bool) -> l
             figures.append((name, caption))
     if (output / "reward_designs.png").is_file() and suite.reward_designs:
         figures.append(("reward_designs.png", "success per reward design"))
-    scores = final_scores(results, finished_env_ids(results))
+    scores = final_scores(results, compared_env_ids(results))
     if len(scores) > 1:
         taus = np.linspace(0, 100, 101)
         profiles, cis = performance_profiles_with_ci({ALGORITHMS[key].label: s for key, s in scores.items()}, taus)

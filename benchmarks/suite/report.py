@@ -11,6 +11,7 @@ from benchmarks.suite.registry import ALGORITHMS, BOOTSTRAP_REPS, LAKES, SUCCESS
 from benchmarks.suite.results import (
     Results,
     collect_records,
+    compared_env_ids,
     evaluation_curves,
     final_scores,
     final_success,
@@ -88,9 +89,16 @@ def aggregate_rows(results: Results, env_ids: list[str]) -> list[str]:
     return rows
 
 
+def reference_key(results: Results) -> str | None:
+    """The RFPG that the others are compared with: RFPG's defaults where they ran, else the first RFPG config."""
+    keys = list(dict.fromkeys(key for key, _ in results))
+    return "rfpg" if "rfpg" in keys else next((key for key in keys if ALGORITHMS[key].algo == "rfpg"), None)
+
+
 def improvement_rows(results: Results, env_ids: list[str]) -> list[str]:
     """P(RFPG > X) on the final success, over the envs that RFPG and X both finished, for every other algorithm X."""
-    if not any(key == "rfpg" for key, _ in results):
+    reference = reference_key(results)
+    if reference is None:
         return []
 
     def scores(key: str, tasks: list[str]) -> np.ndarray:
@@ -99,12 +107,12 @@ def improvement_rows(results: Results, env_ids: list[str]) -> list[str]:
 
     rows = []
     for key in dict.fromkeys(key for key, _ in results):
-        tasks = [env_id for env_id in env_ids if (key, env_id) in results and ("rfpg", env_id) in results]
-        if key == "rfpg" or not tasks:
+        tasks = [env_id for env_id in env_ids if (key, env_id) in results and (reference, env_id) in results]
+        if key == reference or not tasks:
             continue
-        if len({len(results[(name, env_id)]) for name in (key, "rfpg") for env_id in tasks}) != 1:
+        if len({len(results[(name, env_id)]) for name in (key, reference) for env_id in tasks}) != 1:
             continue
-        probability, low, high = probability_of_improvement_with_ci(scores("rfpg", tasks), scores(key, tasks))
+        probability, low, high = probability_of_improvement_with_ci(scores(reference, tasks), scores(key, tasks))
         rows.append(f"| {ALGORITHMS[key].label} | {len(tasks)} | {probability:.2f} [{low:.2f}, {high:.2f}] |")
     return rows
 
@@ -171,12 +179,23 @@ def _introduction(
     ]
 
 
-def _aggregate_section(results: Results, env_ids: list[str], lakes: bool) -> list[str]:
+def _aggregate_section(results: Results, lakes: bool) -> list[str]:
+    env_ids = compared_env_ids(results)
     if len(env_ids) <= 1:
         return []
+    left_out = [env_id for env_id in finished_env_ids(results) if env_id not in env_ids]
+    note = (
+        ["", f"Left out, finished by one algorithm only: {', '.join(f'`{env_id}`' for env_id in left_out)}."]
+        if left_out
+        else []
+    )
     return [
         "",
         f"## IQM of the final success over all {'lakes' if lakes else 'envs'} and seeds",
+        "",
+        "Over the envs that at least two algorithms finished, for each algorithm that finished all of them with as many "
+        "seeds.",
+        *note,
         "",
         "| algo | envs | seeds | IQM success (%) [95 % CI] |",
         "|---|---|---|---|",
@@ -186,7 +205,8 @@ def _aggregate_section(results: Results, env_ids: list[str], lakes: bool) -> lis
 
 def _improvement_section(results: Results, env_ids: list[str]) -> list[str]:
     improvement = improvement_rows(results, env_ids)
-    if not improvement:
+    reference = reference_key(results)
+    if not improvement or reference is None:
         return []
     return [
         "",
@@ -194,7 +214,8 @@ def _improvement_section(results: Results, env_ids: list[str]) -> list[str]:
         "",
         "P(RFPG > X): the probability that a run of RFPG ends with a higher success than a run of X on the same "
         "env (ties count half), averaged over the envs, with a 95 % stratified bootstrap CI (rliable's "
-        f"`probability_of_improvement`, {BOOTSTRAP_REPS} resamples). 0.5 is level; above 0.5 RFPG is ahead.",
+        f"`probability_of_improvement`, {BOOTSTRAP_REPS} resamples). 0.5 is level; above 0.5 RFPG is ahead."
+        + ("" if reference == "rfpg" else f" RFPG here is {ALGORITHMS[reference].label}."),
         "",
         "| X | envs | P(RFPG > X) [95 % CI] |",
         "|---|---|---|",
@@ -276,7 +297,7 @@ def summary_markdown(
     env_ids = finished_env_ids(results)
     lines = [
         *_introduction(suite_name, suite, runs, results, n_recorded, lakes, jobs, command, address),
-        *_aggregate_section(results, env_ids, lakes),
+        *_aggregate_section(results, lakes),
         *_improvement_section(results, env_ids),
         *_reward_design_section(suite, results),
         *_per_seed_section(results, {name for name, _ in figures}),

@@ -280,6 +280,17 @@ def finished_env_ids(results: Results) -> list[str]:
     return list(dict.fromkeys(env_id for _, env_id in results))
 
 
+def compared_env_ids(results: Results) -> list[str]:
+    """
+    The envs that the aggregates over envs cover: those that at least two algorithms finished, so that an env that one
+    algorithm alone has finished so far does not drop every other algorithm from them (every env where the results
+    hold only one algorithm).
+    """
+    env_ids = finished_env_ids(results)
+    n_compared = min(2, len(dict.fromkeys(key for key, _ in results)))
+    return [env_id for env_id in env_ids if sum(finished == env_id for _, finished in results) >= n_compared]
+
+
 def final_success(runs: list[tuple[Run, dict[str, np.ndarray]]]) -> list[float]:
     """The last evaluation's success rate (%) of each run."""
     return [100 * record["success_rate"][-1] for _, record in runs]
