@@ -62,7 +62,9 @@ def test_hyperparams_files(config):
         assert entry["policy"] == ("MultiInputPolicy" if goal else "MlpPolicy")
         assert (entry.get("replay_buffer_class") == "HerReplayBuffer") == goal
         policy_kwargs = eval(entry["policy_kwargs"])
-        assert policy_kwargs.pop("net_arch") == [64, 64]
+        # CartPole has wider networks (docs/algorithm.md, "Survival tasks"), but for the OU variants' earlier rows
+        wide = env_id == suite.CARTPOLE and not config.endswith("_ou")
+        assert policy_kwargs.pop("net_arch") == ([256, 256] if wide else [64, 64])
         # The paper's Algorithm 1 has one value network of the observation alone (test_paper_config_is_the_paper_preset)
         assert policy_kwargs == ({} if config != "rfpg_paper" else paper_hyperparams()["policy_kwargs"])
         assert entry["batch_size"] == 256
@@ -90,11 +92,12 @@ def test_hyperparams_files(config):
 
 def test_zoo_tuned_configs():
     # SAC's MountainCar entry is the zoo's tuned one; the zoo has no continuous CartPole, which has the suite's protocol
+    # and SAC's default networks
     zoo = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / "sac.yml").read_text())
     sac_env = yaml.safe_load((HYPERPARAMS / "sac_env.yml").read_text())
     assert sac_env[suite.MOUNTAIN_CAR] == zoo["MountainCarContinuous-v0"]
     protocol = {"n_timesteps": 20_000, "policy": "MlpPolicy", "batch_size": 256, "learning_starts": 1000}
-    assert sac_env[suite.CARTPOLE] == {**protocol, "policy_kwargs": "dict(net_arch=[64, 64])"}
+    assert sac_env[suite.CARTPOLE] == {**protocol, "policy_kwargs": "dict(net_arch=[256, 256])"}
 
 
 @pytest.mark.parametrize("config", SAC_DESIGNS)
@@ -452,7 +455,8 @@ def test_per_seed_diagnosis_off_the_lakes(tmp_path):
 
 
 def test_aggregates_cover_the_envs_that_two_algorithms_finished():
-    # An env that one algorithm alone has finished (RFPG on C) is left out of the aggregate, instead of dropping SAC
+    # An env that one algorithm alone has finished (RFPG on C), or that is not finished on every seed (D), is left out
+    # of the aggregate, instead of dropping SAC
     from benchmarks.suite.report import aggregate_rows, improvement_rows
     from benchmarks.suite.results import compared_env_ids
 
@@ -465,6 +469,9 @@ def test_aggregates_cover_the_envs_that_two_algorithms_finished():
         ("rfpg_goals", "B"): runs(1.0, 1.0),
         ("sac_her_goals", "B"): runs(0.8, 0.6),
         ("rfpg_goals", "C"): runs(0.5, 0.5),
+        # Two algorithms on one seed of D so far
+        ("rfpg_goals", "D"): runs(0.5),
+        ("sac_her_goals", "D"): runs(0.5),
     }
     assert compared_env_ids(results) == ["A", "B"]
     rows = aggregate_rows(results, compared_env_ids(results))

@@ -35,6 +35,7 @@ RewardFreeMountainCarContinuous-v0:
   noise_std: 0.1
   policy_kwargs: "dict(net_arch=[64, 64])"
 
+# [256, 256] on CartPole, as RFPG and SAC there (SAC's default size)
 RewardFreeCartPoleContinuous-v1:
   n_timesteps: 20000
   policy: 'MlpPolicy'
@@ -42,7 +43,7 @@ RewardFreeCartPoleContinuous-v1:
   learning_starts: 1000
   noise_type: 'normal'
   noise_std: 0.1
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  policy_kwargs: "dict(net_arch=[256, 256])"
 
 # The zoo's LunarLanderContinuous-v3 settings (rl_zoo3/hyperparams/ddpg.yml), with the suite's smaller networks
 RewardFreeLunarLanderContinuous-v3:

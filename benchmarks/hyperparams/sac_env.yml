@@ -19,12 +19,12 @@ RewardFreeMountainCarContinuous-v0:
   use_sde: True
   policy_kwargs: "dict(log_std_init=-3.67, net_arch=[64, 64], use_expln=True)"
 
-# The zoo has no continuous CartPole: Stable-Baselines3's defaults (entropy tuning included) with the suite's
-# networks, batch size and warm-up; the reward is the env's +1 per step
+# The zoo has no continuous CartPole: Stable-Baselines3's defaults (entropy tuning and its [256, 256] networks
+# included) with the suite's batch size and warm-up; the reward is the env's +1 per step
 RewardFreeCartPoleContinuous-v1:
   n_timesteps: 20000
   policy: 'MlpPolicy'
   batch_size: 256
   learning_starts: 1000
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  policy_kwargs: "dict(net_arch=[256, 256])"
 

@@ -96,10 +96,14 @@ def reference_key(results: Results) -> str | None:
 
 
 def improvement_rows(results: Results, env_ids: list[str]) -> list[str]:
-    """P(RFPG > X) on the final success, over the envs that RFPG and X both finished, for every other algorithm X."""
+    """
+    P(RFPG > X) on the final success, over the envs that RFPG and X both finished on every seed (as many as any run of
+    the results has), for every other algorithm X.
+    """
     reference = reference_key(results)
     if reference is None:
         return []
+    n_seeds = max(len(runs) for runs in results.values())
 
     def scores(key: str, tasks: list[str]) -> np.ndarray:
         # Stratified by task: (n_seeds, n_tasks), with as many seeds on every task
@@ -107,10 +111,10 @@ def improvement_rows(results: Results, env_ids: list[str]) -> list[str]:
 
     rows = []
     for key in dict.fromkeys(key for key, _ in results):
-        tasks = [env_id for env_id in env_ids if (key, env_id) in results and (reference, env_id) in results]
+        tasks = [
+            env_id for env_id in env_ids if all(len(results.get((name, env_id), [])) == n_seeds for name in (key, reference))
+        ]
         if key == reference or not tasks:
-            continue
-        if len({len(results[(name, env_id)]) for name in (key, reference) for env_id in tasks}) != 1:
             continue
         probability, low, high = probability_of_improvement_with_ci(scores(reference, tasks), scores(key, tasks))
         rows.append(f"| {ALGORITHMS[key].label} | {len(tasks)} | {probability:.2f} [{low:.2f}, {high:.2f}] |")
@@ -185,7 +189,7 @@ def _aggregate_section(results: Results, lakes: bool) -> list[str]:
         return []
     left_out = [env_id for env_id in finished_env_ids(results) if env_id not in env_ids]
     note = (
-        ["", f"Left out, finished by one algorithm only: {', '.join(f'`{env_id}`' for env_id in left_out)}."]
+        ["", f"Left out, finished on every seed by fewer algorithms: {', '.join(f'`{env_id}`' for env_id in left_out)}."]
         if left_out
         else []
     )
@@ -193,8 +197,7 @@ def _aggregate_section(results: Results, lakes: bool) -> list[str]:
         "",
         f"## IQM of the final success over all {'lakes' if lakes else 'envs'} and seeds",
         "",
-        "Over the envs that at least two algorithms finished, for each algorithm that finished all of them with as many "
-        "seeds.",
+        "Over the envs that at least two algorithms finished on every seed, for each algorithm that finished all of them.",
         *note,
         "",
         "| algo | envs | seeds | IQM success (%) [95 % CI] |",
@@ -213,7 +216,8 @@ def _improvement_section(results: Results, env_ids: list[str]) -> list[str]:
         "## Probability of improvement",
         "",
         "P(RFPG > X): the probability that a run of RFPG ends with a higher success than a run of X on the same "
-        "env (ties count half), averaged over the envs, with a 95 % stratified bootstrap CI (rliable's "
+        "env (ties count half), averaged over the envs that both finished on every seed, with a 95 % stratified "
+        "bootstrap CI (rliable's "
         f"`probability_of_improvement`, {BOOTSTRAP_REPS} resamples). 0.5 is level; above 0.5 RFPG is ahead."
         + ("" if reference == "rfpg" else f" RFPG here is {ALGORITHMS[reference].label}."),
         "",

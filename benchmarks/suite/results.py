@@ -282,13 +282,14 @@ def finished_env_ids(results: Results) -> list[str]:
 
 def compared_env_ids(results: Results) -> list[str]:
     """
-    The envs that the aggregates over envs cover: those that at least two algorithms finished, so that an env that one
-    algorithm alone has finished so far does not drop every other algorithm from them (every env where the results
-    hold only one algorithm).
+    The envs that the aggregates over envs cover: those that at least two algorithms finished on as many seeds as any
+    run of the results has (every such env where the results hold only one algorithm), so that an env that is not yet
+    finished does not drop every algorithm from them.
     """
-    env_ids = finished_env_ids(results)
+    n_seeds = max((len(runs) for runs in results.values()), default=0)
+    complete = [env_id for (_, env_id), runs in results.items() if len(runs) == n_seeds]
     n_compared = min(2, len(dict.fromkeys(key for key, _ in results)))
-    return [env_id for env_id in env_ids if sum(finished == env_id for _, finished in results) >= n_compared]
+    return [env_id for env_id in finished_env_ids(results) if complete.count(env_id) >= n_compared]
 
 
 def final_success(runs: list[tuple[Run, dict[str, np.ndarray]]]) -> list[float]:
