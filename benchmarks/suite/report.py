@@ -13,6 +13,7 @@ from benchmarks.suite.results import (
     collect_records,
     compared_env_ids,
     evaluation_curves,
+    every_seed,
     final_scores,
     final_success,
     finished_env_ids,
@@ -103,7 +104,7 @@ def improvement_rows(results: Results, env_ids: list[str]) -> list[str]:
     reference = reference_key(results)
     if reference is None:
         return []
-    n_seeds = max(len(runs) for runs in results.values())
+    n_seeds = every_seed(results)
 
     def scores(key: str, tasks: list[str]) -> np.ndarray:
         # Stratified by task: (n_seeds, n_tasks), with as many seeds on every task

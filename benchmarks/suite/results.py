@@ -280,13 +280,18 @@ def finished_env_ids(results: Results) -> list[str]:
     return list(dict.fromkeys(env_id for _, env_id in results))
 
 
+def every_seed(results: Results) -> int:
+    """How many seeds a finished task has in full: the most runs of any algorithm on any env of the results."""
+    return max((len(runs) for runs in results.values()), default=0)
+
+
 def compared_env_ids(results: Results) -> list[str]:
     """
     The envs that the aggregates over envs cover: those that at least two algorithms finished on as many seeds as any
     run of the results has (every such env where the results hold only one algorithm), so that an env that is not yet
     finished does not drop every algorithm from them.
     """
-    n_seeds = max((len(runs) for runs in results.values()), default=0)
+    n_seeds = every_seed(results)
     complete = [env_id for (_, env_id), runs in results.items() if len(runs) == n_seeds]
     n_compared = min(2, len(dict.fromkeys(key for key, _ in results)))
     return [env_id for env_id in finished_env_ids(results) if complete.count(env_id) >= n_compared]
