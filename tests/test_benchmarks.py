@@ -244,6 +244,26 @@ def test_suite_resume_marker(tmp_path):
     assert not suite.is_done(replace(run, config_hash="0" * 12), tmp_path)
 
 
+def test_suite_rerun_trains_the_selected_runs_again(tmp_path, monkeypatch):
+    import benchmarks.suite.cli as cli
+
+    trained = []
+    monkeypatch.setattr(cli, "execute", lambda todo, *args: trained.extend(todo) or [])
+    monkeypatch.setattr(cli, "report", lambda *args: "")
+    runs = suite.plan(suite.SUITES["smoke"])
+    for run in runs:
+        run.folder(tmp_path).mkdir(parents=True)
+        (run.folder(tmp_path) / "result.json").write_text(json.dumps({"run": asdict(run)}))
+    # A finished run is skipped by the runner; --rerun removes the selected ones, so that the runner trains them again
+    cli.main(["--suite", "smoke", "--output", str(tmp_path), "--algos", "rfpg", "--rerun"])
+    rerun = [run for run in runs if run.key == "rfpg"]
+    assert trained == rerun and len(rerun) == 2
+    assert all(not suite.is_done(run, tmp_path) for run in rerun)
+    assert all(suite.is_done(run, tmp_path) for run in runs if run.key != "rfpg")
+    with pytest.raises(SystemExit):
+        cli.main(["--suite", "smoke", "--output", str(tmp_path), "--rerun", "--report-only"])
+
+
 def test_value_and_prediction_error():
     env = gym.make("ContinuousFrozenLake8x8-v0").unwrapped
     model = RFPG("MlpPolicy", env, policy_kwargs={"net_arch": [16]})

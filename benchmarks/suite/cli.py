@@ -25,11 +25,13 @@ and ``runs/`` (the zoo's log folders, not committed)::
     python -m benchmarks.suite --suite baselines --report-only   # every baseline's row, from the pieces' runs
     python -m benchmarks.suite --suite baselines --algos crossq   # run one row of a suite; the report has them all
     python -m benchmarks.suite --suite goals --env-ids FetchReach-v4   # the runs of one task
+    python -m benchmarks.suite --suite horizon --algos rfpg --rerun   # train RFPG's runs again with the current code
     python -m benchmarks.suite --suite paper --address HOST:PORT --output /shared/results   # on a Ray cluster
 """
 
 import argparse
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -69,7 +71,15 @@ def main(argv: list[str] | None = None) -> None:
         default=None,
         help="run only these env ids or tasks of the suite; the report still covers every run of the suite that has finished",
     )
+    parser.add_argument(
+        "--rerun",
+        action="store_true",
+        help="train the selected runs again, though a finished run or a record of the same settings stands for them "
+        "(a record holds the config, not the code: rerun after a change of the algorithm)",
+    )
     args = parser.parse_args(argv)
+    if args.rerun and args.report_only:
+        parser.error("--rerun trains runs and --report-only trains none: give one of them")
 
     suite = SUITES[args.suite]
     unknown = sorted(set(args.algos or ()) - set(suite.algorithms))
@@ -89,8 +99,11 @@ def main(argv: list[str] | None = None) -> None:
     jobs = max(args.jobs or 1, 1)
     # The committed suites (the default output folders) share their identical runs
     others = [RESULTS / name for name in SUITES] if args.output is None else []
+    if args.rerun:
+        for run in selected:
+            shutil.rmtree(run.folder(output), ignore_errors=True)
     # A run whose logs are gone is done if its record is here or in another committed suite (copied here, for the report)
-    from_records = [run for run in runs if recorded(run, output, others)]
+    from_records = [run for run in runs if not (args.rerun and run in selected) and recorded(run, output, others)]
     if from_records:
         print(f"{len(from_records)} runs of the suite done before: their records stand for them (evaluations/)", flush=True)
     todo = [run for run in selected if run not in from_records]
@@ -99,7 +112,11 @@ def main(argv: list[str] | None = None) -> None:
         copied = [run for run in runs if not is_done(run, output) and copy_finished(run, output, others)]
         if copied:
             print(f"{len(copied)} runs finished by other suites: copied from their identical runs", flush=True)
-    failed = [] if args.report_only else execute(todo, output, jobs, args.progress_interval, args.address, others)
+    failed = (
+        []
+        if args.report_only
+        else execute(todo, output, jobs, args.progress_interval, args.address, [] if args.rerun else others)
+    )
     command = " ".join(["python -m benchmarks.suite", *(sys.argv[1:] if argv is None else argv)])
     print(report(args.suite, suite, runs, output, jobs, command, args.address))
     print(f"Written to {output}")
