@@ -523,6 +523,19 @@ def test_probability_of_improvement():
     assert point == 0.5 and low <= 0.5 <= high
 
 
+def test_bootstrap_intervals_are_the_same_on_every_call():
+    from benchmarks.suite.statistics import iqm_with_ci
+
+    scores = np.random.default_rng(3).uniform(0, 100, size=(5, 3))
+    np.random.seed(1)
+    expected = np.random.rand()
+    np.random.seed(1)
+    first = iqm_with_ci(scores)
+    # The user's global NumPy generator is where it was: the bootstrap seeds its own draws and gives it back
+    assert np.random.rand() == expected
+    assert iqm_with_ci(scores) == first and first[1] < first[0] < first[2]
+
+
 def test_performance_profiles():
     from benchmarks.suite.statistics import performance_profiles_with_ci
 
