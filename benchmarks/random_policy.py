@@ -1,6 +1,10 @@
-"""How often a uniformly random policy reaches the goal: the paper's condition (2) in §3.1.
+"""How often random actions reach the goal: the paper's condition (2) in §3.1.
 
-Writes ``benchmarks/results/random_policy.md``::
+Two random policies: a uniformly random action at every step, and the held random actions of RFPG's all-random phase
+(``explore_until_outcome`` with ``random_action_repeat=100``: each uniformly random action lasts a duration drawn from
+a zeta distribution, up to 100 steps). The lakes are the registered ones, from the fixed and from random starts, and
+an open lake with no holes (``OPEN_LAKE``), whose goal in the far corner no random walk of single steps reaches in its
+150 steps. Writes ``benchmarks/results/random_policy.md``::
 
     python -m benchmarks.random_policy --episodes 2000
 """
@@ -8,12 +12,18 @@ Writes ``benchmarks/results/random_policy.md``::
 import argparse
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 
 ENV_IDS = ("ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0")
+# A 6x6 lake with no holes: the start in one corner, the goal in the other, 150 steps per episode
+OPEN_LAKE = {"desc": ["SFFFFF", "FFFFFF", "FFFFFF", "FFFFFF", "FFFFFF", "FFFFFG"], "max_episode_steps": 150}
+# The longest that RFPG's default all-random phase holds a random action (random_action_repeat)
+HELD_STEPS = 100
 
 
 def episode_outcomes(env: gym.Env, new_policy: Callable[[], Callable], episodes: int, seed: int = 0) -> dict[str, float]:
@@ -34,10 +44,35 @@ def episode_outcomes(env: gym.Env, new_policy: Callable[[], Callable], episodes:
     return {key: value / episodes for key, value in outcomes.items()}
 
 
-def random_policy_outcomes(env_id: str, start: str, episodes: int, seed: int = 0) -> dict[str, float]:
-    """Fractions of episodes of a uniformly random policy ending in the goal, a hole or the time limit."""
-    env = gym.make(env_id, start=start)
+def held_random_actions(env: gym.Env, rng: np.random.Generator, longest: int = HELD_STEPS) -> Callable[[], Callable]:
+    """Makes the policy of one episode: uniformly random actions, each held for min(zeta(2), ``longest``) steps."""
+
+    def new_policy() -> Callable:
+        held = {"steps_left": 0, "action": None}
+
+        def policy(obs: Any) -> np.ndarray:
+            if held["steps_left"] == 0:
+                held["steps_left"], held["action"] = min(int(rng.zipf(2.0)), longest), env.action_space.sample()
+            held["steps_left"] -= 1
+            return held["action"]
+
+        return policy
+
+    return new_policy
+
+
+def random_policy_outcomes(
+    env_id: str, episodes: int, seed: int = 0, held: bool = False, **env_kwargs: Any
+) -> dict[str, float]:
+    """
+    Fractions of episodes of a random policy ending in the goal, a hole or the time limit.
+
+    :param held: held random actions (``held_random_actions``) instead of a uniformly random action at every step
+    """
+    env = gym.make(env_id, **env_kwargs)
     env.action_space.seed(seed)
+    if held:
+        return episode_outcomes(env, held_random_actions(env, np.random.default_rng(seed)), episodes, seed)
     return episode_outcomes(env, lambda: lambda obs: env.action_space.sample(), episodes, seed)
 
 
@@ -48,18 +83,24 @@ def main() -> None:
     args = parser.parse_args()
 
     lines = [
-        f"# A uniformly random policy ({args.episodes} episodes each, 10 % slip, default speed)",
+        f"# Random policies ({args.episodes} episodes each, 10 % slip, default speed)",
         "",
-        "Written by `python -m benchmarks.random_policy`.",
+        "Written by `python -m benchmarks.random_policy`. Uniform: a uniformly random action at every step; held: "
+        f"each uniformly random action held for min(zeta(2), {HELD_STEPS}) steps, as in RFPG's all-random phase. "
+        "The open lake is `ContinuousFrozenLake-v0` with `desc` a 6x6 map with no holes (start and goal in opposite "
+        f"corners) and {OPEN_LAKE['max_episode_steps']} steps per episode.",
         "",
-        "| env | start | goal | hole | time limit |",
-        "|---|---|---|---|---|",
+        "| env | start | policy | goal | hole | time limit |",
+        "|---|---|---|---|---|---|",
     ]
-    for env_id in ENV_IDS:
-        for start in ("fixed", "random"):
-            fractions = random_policy_outcomes(env_id, start, args.episodes)
-            cells = " | ".join(f"{100 * fractions[key]:.1f} %" for key in ("goal", "hole", "time limit"))
-            lines.append(f"| {env_id} | {start} | {cells} |")
+    tasks = [(env_id, start, {"start": start}) for env_id in ENV_IDS for start in ("fixed", "random")]
+    tasks.append(("open 6x6 lake", "fixed", OPEN_LAKE))
+    for name, start, env_kwargs in tasks:
+        env_id = "ContinuousFrozenLake-v0" if name not in ENV_IDS else name
+        for held in (False, True):
+            fractions = random_policy_outcomes(env_id, args.episodes, held=held, **env_kwargs)
+            cells = " | ".join(f"{100 * fractions[key]:.2f} %" for key in ("goal", "hole", "time limit"))
+            lines.append(f"| {name} | {start} | {'held' if held else 'uniform'} | {cells} |")
             print(lines[-1], flush=True)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text("\n".join(lines) + "\n")

@@ -8,6 +8,9 @@ checks train 12,000 steps, half as many again as the defaults need, and take the
 a floating-point trajectory of another CPU that learns a little later, or one seed's luck, decides neither.
 ``test_relabelled_goals_learn_the_goal_lake_sooner`` is the goal-conditioned check: relabelled goals against none on the
 4x4 goal lake with random goals, paired by seed.
+``test_held_random_actions_find_a_goal_that_random_steps_never_reach`` is the exploration check: an open lake whose goal
+a uniformly random action at every step almost never reaches, solved by the defaults' held random actions and by no
+run without them.
 The slow tests run the benchmark protocol on more seeds.
 """
 
@@ -17,6 +20,7 @@ import gymnasium as gym
 import pytest
 
 import sb3_rfpg_envs  # noqa: F401
+from benchmarks.random_policy import OPEN_LAKE
 from sb3_rfpg import RFPG
 
 LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
@@ -120,6 +124,34 @@ def test_relabelled_goals_learn_the_goal_lake_sooner():
         return goal_lake_success(seed) >= without + 0.15
 
     assert holds_for_most(relabelling_helps, GOAL_LAKE_SEEDS)
+
+
+OPEN_LAKE_SEEDS = (0, 1, 2)
+OPEN_LAKE_STEPS = 7_000
+
+
+def open_lake_run(seed: int, **kwargs) -> tuple[float, int]:
+    """
+    The open 6x6 lake (no holes, the goal in the corner opposite the fixed start), trained from the fixed start.
+
+    :return: the deterministic policy's success, and the transitions into the goal stored in training
+    """
+    model = RFPG("MlpPolicy", gym.make(LAKE4, **OPEN_LAKE), seed=seed, **kwargs).learn(OPEN_LAKE_STEPS)
+    return success_rate(model, LAKE4, **OPEN_LAKE), len(model.replay_buffer.target_indices())
+
+
+def test_held_random_actions_find_a_goal_that_random_steps_never_reach():
+    # A uniformly random action at every step reaches the open lake's goal in 1 of 2,000 episodes, held random
+    # actions in 19 % (benchmarks/results/random_policy.md). With the defaults' all-random phase seeds 0-3 store
+    # their first target within 3,000 steps and are at 100 % after 5,000-6,000
+    assert holds_for_most(lambda seed: open_lake_run(seed)[0] >= 0.8, OPEN_LAKE_SEEDS)
+
+
+def test_random_steps_never_finish_the_open_lake():
+    # The check above can fail: with random_action_repeat=1 the all-random phase takes a new random action at every
+    # step, which never gets to the goal, so no target is stored and G has nothing to climb (the paper's condition (2))
+    success, n_targets = open_lake_run(seed=0, random_action_repeat=1)
+    assert n_targets == 0 and success < 0.5
 
 
 def weak_valley_success(seed: int, n_steps: int, n_episodes: int = 10, **kwargs) -> tuple[float, int]:
