@@ -93,10 +93,10 @@ def main() -> None:
         "| env | start | policy | goal | hole | time limit |",
         "|---|---|---|---|---|---|",
     ]
-    tasks = [(env_id, start, {"start": start}) for env_id in ENV_IDS for start in ("fixed", "random")]
-    tasks.append(("open 6x6 lake", "fixed", OPEN_LAKE))
-    for name, start, env_kwargs in tasks:
-        env_id = "ContinuousFrozenLake-v0" if name not in ENV_IDS else name
+    # (the table's name, the env id, the start, the env kwargs)
+    tasks = [(env_id, env_id, start, {"start": start}) for env_id in ENV_IDS for start in ("fixed", "random")]
+    tasks.append(("open 6x6 lake", "ContinuousFrozenLake-v0", "fixed", OPEN_LAKE))
+    for name, env_id, start, env_kwargs in tasks:
         for held in (False, True):
             fractions = random_policy_outcomes(env_id, args.episodes, held=held, **env_kwargs)
             cells = " | ".join(f"{100 * fractions[key]:.2f} %" for key in ("goal", "hole", "time limit"))
