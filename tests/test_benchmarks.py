@@ -577,7 +577,8 @@ def test_goal_configs(config):
         if not maze:
             # The zoo's FetchReach protocol, every algorithm alike
             assert (entry["batch_size"], entry["learning_starts"], entry["gamma"]) == (256, 1000, 0.95)
-            assert eval(entry["policy_kwargs"])["net_arch"] == [64, 64]
+            # FetchPush's networks are wider, every algorithm alike
+            assert eval(entry["policy_kwargs"])["net_arch"] == ([256, 256] if env_id == suite.FETCH_PUSH else [64, 64])
         else:
             # The suite's PointMaze networks, every algorithm alike
             assert eval(entry["policy_kwargs"])["net_arch"] == [256, 256]
@@ -589,7 +590,7 @@ def test_goal_configs(config):
             if maze:
                 assert wrapper == [{"sb3_rfpg.GoalStateQuantityWrapper": {"distance_threshold": 0.45}}]
             else:
-                assert (wrapper == "sb3_rfpg.GoalStateQuantityWrapper") == (env_id == suite.FETCH_REACH)
+                assert (wrapper == "sb3_rfpg.GoalStateQuantityWrapper") == (env_id in (suite.FETCH_REACH, suite.FETCH_PUSH))
         else:
             assert entry["replay_buffer_class"] == "HerReplayBuffer"
             assert eval(entry["replay_buffer_kwargs"]) == {"goal_selection_strategy": "future", "n_sampled_goal": 4}

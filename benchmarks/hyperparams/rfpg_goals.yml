@@ -23,6 +23,22 @@ FetchReach-v4:
   policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(n_frequencies=0))"
   env_wrapper: sb3_rfpg.GoalStateQuantityWrapper
 
+# FetchPush: the block must be pushed to the goal, and the arm must find the block first. FetchReach's settings with the
+# suite's [256, 256] networks (the zoo trains TQC + HER 1e6 steps with [512, 512, 512] and batch 2048; the suite
+# affords 50k steps). w is +1 when the block is within Fetch's own 5 cm of the goal
+FetchPush-v4:
+  n_timesteps: 50000
+  policy: 'MultiInputPolicy'
+  train_freq: 1
+  horizon: 1
+  batch_size: 256
+  learning_starts: 1000
+  gamma: 0.95
+  random_action_repeat: 1
+  normalize: True
+  policy_kwargs: "dict(net_arch=[256, 256], features_extractor_kwargs=dict(n_frequencies=0))"
+  env_wrapper: sb3_rfpg.GoalStateQuantityWrapper
+
 # The goal lake reports w itself (+1 in the goal's cell, -1 in a hole) and has compute_state_quantity
 ContinuousFrozenLakeGoal-v0:
   n_timesteps: 20000

@@ -16,6 +16,15 @@ FetchReach-v4: &zoo-fetch-reach
   replay_buffer_kwargs: "dict(goal_selection_strategy='future', n_sampled_goal=4)"
   policy_kwargs: "dict(net_arch=[64, 64])"
 
+# FetchPush: the zoo's FetchPush settings (rl_zoo3's tqc.yml, FetchPush-v1: gamma 0.95, lr 1e-3, tau 0.05, the
+# 'future' strategy with 4 sampled goals) with the suite's budget and networks: 50k steps instead of 1e6, [256, 256]
+# and batch 256 instead of [512, 512, 512] and 2048
+FetchPush-v4:
+  <<: *zoo-fetch-reach
+  n_timesteps: 50000
+  tau: 0.05
+  policy_kwargs: "dict(net_arch=[256, 256])"
+
 # The goal lake with a new random goal (a frozen cell) in every episode; holes end the episode (the reward is -1 there)
 ContinuousFrozenLakeGoal-v0:
   <<: *zoo-fetch-reach

@@ -34,7 +34,7 @@ SURVIVAL_ENVS = (CARTPOLE,)
 # Evaluate the lakes from the fixed start with the sparse reward r = w (the env's defaults), whatever the training env
 # The Monitor logs whether each training episode reached a target (the per-seed diagnosis reads it) where the env's own
 # info has is_success: the Monitor wraps the env below a config's env_wrapper (PointMaze's success is renamed above it)
-SUCCESS_LOGGING_ENVS = (*LAKES, MOUNTAIN_CAR, LUNAR_LANDER, "FetchReach-v4")
+SUCCESS_LOGGING_ENVS = (*LAKES, MOUNTAIN_CAR, LUNAR_LANDER, "FetchReach-v4", "FetchPush-v4")
 SUCCESS_MONITOR_KWARGS = "dict(info_keywords=('is_success',))"
 
 
@@ -67,7 +67,7 @@ SMOKE_LAKE = "RandomLake4x4-map0-speed0.5"
 # Goal-conditioned tasks: the 4x4 goal lake with a new random goal (a frozen cell) in every episode, and
 # Gymnasium-Robotics' FetchReach and PointMaze (a new start and goal cell in every episode; the episode ends at the goal)
 RANDOM_GOAL_LAKE = "RandomGoalLake4x4"
-FETCH_REACH = "FetchReach-v4"
+FETCH_REACH, FETCH_PUSH = "FetchReach-v4", "FetchPush-v4"
 POINT_MAZE_UMAZE, POINT_MAZE_MEDIUM = "PointMazeUMaze", "PointMazeMedium"
 TASKS: dict[str, Task] = {
     **RANDOM_LAKES,
@@ -229,8 +229,15 @@ def both_lakes_suite(algorithms: tuple[str, ...]) -> Suite:
 GOAL_ALGORITHMS = ("rfpg_goals", "rfpg_goals_no_relabelling", "rfpg_goals_learned_w", "sac_her_goals", "tqc_her_goals")
 
 
-# Steps per goal task: the zoo's 20k on FetchReach; the mazes' goals are tens of steps away
-GOAL_TASK_STEPS = {FETCH_REACH: 20_000, RANDOM_GOAL_LAKE: 20_000, POINT_MAZE_UMAZE: 30_000, POINT_MAZE_MEDIUM: 100_000}
+# Steps per goal task: the zoo's 20k on FetchReach; the mazes' goals are tens of steps away; FetchPush, which the zoo
+# trains for 1e6 steps, gets what the 2 cores afford
+GOAL_TASK_STEPS = {
+    FETCH_REACH: 20_000,
+    RANDOM_GOAL_LAKE: 20_000,
+    POINT_MAZE_UMAZE: 30_000,
+    POINT_MAZE_MEDIUM: 100_000,
+    FETCH_PUSH: 50_000,
+}
 
 
 def goal_suite(env_ids: tuple[str, ...]) -> Suite:
@@ -291,6 +298,16 @@ SUITES = {
     "goals_lake": goal_suite((RANDOM_GOAL_LAKE,)),
     "goals_point_maze_umaze": goal_suite((POINT_MAZE_UMAZE,)),
     "goals_point_maze_medium": goal_suite((POINT_MAZE_MEDIUM,)),
+    # Pushing a block to the goal, far beyond the suite's budget (the zoo trains 1e6 steps): how far each gets in 50k
+    # steps, RFPG with relabelled goals against SAC and TQC + HER, one seed (about 50 minutes a run on one core)
+    "goals_fetch_push": Suite(
+        ("rfpg_goals", "sac_her_goals", "tqc_her_goals"),
+        (FETCH_PUSH,),
+        (0,),
+        {FETCH_PUSH: GOAL_TASK_STEPS[FETCH_PUSH]},
+        n_evaluations=10,
+        eval_episodes=30,
+    ),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(
         ("rfpg", "ddpg"),
