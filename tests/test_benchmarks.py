@@ -18,6 +18,7 @@ from benchmarks import planner, speed, suite
 from benchmarks.enjoy import main as enjoy_main
 from benchmarks.goal_envs import IsSuccessInfoWrapper
 from benchmarks.suite.plots import plot_training_success
+from benchmarks.suite.results import MEASURES
 from benchmarks.train import main as train_main
 from benchmarks.train import with_default_config
 from benchmarks.zoo import HYPERPARAMS, register_rfpg, sample_rfpg_params
@@ -389,6 +390,38 @@ def test_survival_success_is_reaching_the_time_limit(tmp_path):
         successes=np.zeros((2, 2)),
     )
     np.testing.assert_array_equal(suite.load_evaluations(run, tmp_path)["success_rate"], [0.5, 1.0])
+
+
+def test_equal_success_counts_tie_whatever_the_env_logs(tmp_path):
+    # 2 of 30 episodes: RFPG's wrapper logs a bool, Fetch a float32; both are the same rate, from the logs and from the
+    # records, so that the probability of improvement counts them as a tie (0.5), not as a win
+    from benchmarks.suite.statistics import probability_of_improvement_with_ci
+
+    runs = [run for run in suite.plan(suite.SUITES["goals_fetch_push"]) if run.key in ("rfpg_goals", "sac_her_goals")]
+    rates = []
+    for run, dtype in zip(runs, (bool, np.float32), strict=True):
+        folder = run.folder(tmp_path) / run.algorithm.algo / f"{run.env_id}_1"
+        folder.mkdir(parents=True)
+        successes = np.zeros((1, run.eval_episodes), dtype=dtype)
+        successes[0, :2] = 1
+        np.savez(
+            folder / "evaluations.npz",
+            timesteps=np.array([run.n_timesteps]),
+            results=np.zeros((1, run.eval_episodes)),
+            ep_lengths=np.full((1, run.eval_episodes), 50),
+            successes=successes,
+        )
+        rates.append(suite.load_evaluations(run, tmp_path)["success_rate"])
+    assert rates[0] == rates[1] == 2 / 30
+    assert probability_of_improvement_with_ci(100 * rates[0].reshape(1, 1), 100 * rates[1].reshape(1, 1))[0] == 0.5
+    # A record written from the float32 mean reads back as the count's rate
+    run = runs[1]
+    record = {**suite.load_evaluations(run, tmp_path), **{name: np.array([np.nan]) for name in MEASURES}}
+    record["success_rate"] = record["success_rate"].astype(np.float32).astype(np.float64)
+    assert record["success_rate"][0] != 2 / 30
+    suite.save_record(run, tmp_path, record)
+    loaded = suite.load_record(run, tmp_path)
+    assert loaded is not None and loaded["success_rate"][0] == 2 / 30
 
 
 def test_per_seed_diagnosis(tmp_path):

@@ -91,7 +91,10 @@ def load_evaluations(run: Run, output: Path) -> dict[str, np.ndarray]:
 
             successes = (lengths >= gym.spec(run.gym_id).max_episode_steps).mean(axis=1)
         else:
-            successes = data["successes"].mean(axis=1) if "successes" in data else np.full(len(results), np.nan)
+            # In float64 whatever the env logs (a bool, or Fetch's float32), so that equal counts give equal rates
+            successes = (
+                data["successes"].astype(np.float64).mean(axis=1) if "successes" in data else np.full(len(results), np.nan)
+            )
         return {
             "timesteps": data["timesteps"],
             "success_rate": successes,
@@ -232,6 +235,8 @@ def load_record(run: Run, output: Path) -> dict[str, np.ndarray] | None:
         return None
     values = np.array([[float(value) for value in line.split(",")] for line in lines[1:]]).reshape(-1, len(columns))
     record = {name: values[:, column] for column, name in enumerate(columns)}
+    # A success rate counts episodes: a record written from a float32 mean carries its rounding, which would break ties
+    record["success_rate"] = np.round(record["success_rate"] * run.eval_episodes) / run.eval_episodes
     for name in MEASURES:
         # A measure that the record does not hold was not logged for it: NaN
         measure = np.array([math.nan if value is None else value for value in saved.get(name, [None])], dtype=float)
