@@ -149,8 +149,11 @@ class StateQuantityReplayBuffer(ReplayBuffer):
             next_obs = self._normalize_obs(self.observations[(batch_inds + 1) % self.buffer_size, env_indices, :], env)
         else:
             next_obs = self._normalize_obs(self.next_observations[batch_inds, env_indices, :], env)
+        observations = self._normalize_obs(self.observations[batch_inds, env_indices, :], env)
+        # Box observations: VecNormalize gives an array back for an array
+        assert isinstance(observations, np.ndarray) and isinstance(next_obs, np.ndarray)
         data = (
-            self._normalize_obs(self.observations[batch_inds, env_indices, :], env),
+            observations,
             self.actions[batch_inds, env_indices, :],
             next_obs,
             # Only terminal states count as done: time-limit truncations are bootstrapped
@@ -160,4 +163,4 @@ class StateQuantityReplayBuffer(ReplayBuffer):
             self.steps_to_outcome[batch_inds, env_indices].reshape(-1, 1),
             self.outcomes[batch_inds, env_indices].reshape(-1, 1),
         )
-        return StateQuantitySamples(*tuple(map(self.to_torch, data)))
+        return StateQuantitySamples(*(self.to_torch(array) for array in data))
