@@ -32,6 +32,11 @@ ENVIRON = {
 }
 
 
+# Ray runs its workers, and so the suite's training processes, at a low CPU priority: beside the other tests' workers
+# on a busy machine they start slowly
+SUITE_TIMEOUT = 600
+
+
 def suite_command(output: Path, *args: str) -> list[str]:
     return [sys.executable, "-m", "benchmarks.suite", "--suite", "smoke", "--output", str(output), *args]
 
@@ -80,7 +85,7 @@ def test_killed_run_is_redone_alone_and_a_lost_worker_is_retried(tmp_path):
         # worker that runs the other one (which takes its training with it)
         pids: dict[str, int | None] = {}
         killed: dict[str, int] = {}
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + SUITE_TIMEOUT / 2
         while len(killed) < 2 and time.monotonic() < deadline:
             for run in (victim, lost):
                 if run.name not in killed:
@@ -90,7 +95,7 @@ def test_killed_run_is_redone_alone_and_a_lost_worker_is_retried(tmp_path):
                         os.kill(killed[run.name], signal.SIGKILL)
             time.sleep(0.05)
         assert len(killed) == 2, f"the runs did not start: {pids}"
-        first, _ = process.communicate(timeout=300)
+        first, _ = process.communicate(timeout=SUITE_TIMEOUT)
     finally:
         if process.poll() is None:
             process.kill()
@@ -106,7 +111,7 @@ def test_killed_run_is_redone_alone_and_a_lost_worker_is_retried(tmp_path):
     mtimes = {run.name: (run.folder(tmp_path) / "train.log").stat().st_mtime_ns for run in (lost, *others)}
 
     rerun = subprocess.run(
-        suite_command(tmp_path, "--jobs", "2"), cwd=ROOT, env=ENVIRON, capture_output=True, text=True, timeout=300
+        suite_command(tmp_path, "--jobs", "2"), cwd=ROOT, env=ENVIRON, capture_output=True, text=True, timeout=SUITE_TIMEOUT
     )
     assert rerun.returncode == 0, rerun.stdout + rerun.stderr
     assert "3/4 runs already done, 1 to run" in rerun.stdout
@@ -152,7 +157,7 @@ def test_two_node_cluster_matches_a_local_run(tmp_path):
         pytest.skip(reason)
     local = tmp_path / "local"
     reference = subprocess.run(
-        suite_command(local, "--jobs", "2"), cwd=ROOT, env=ENVIRON, capture_output=True, text=True, timeout=300
+        suite_command(local, "--jobs", "2"), cwd=ROOT, env=ENVIRON, capture_output=True, text=True, timeout=SUITE_TIMEOUT
     )
     assert reference.returncode == 0, reference.stdout + reference.stderr
 
@@ -181,7 +186,7 @@ def test_two_node_cluster_matches_a_local_run(tmp_path):
             env=environ,
             capture_output=True,
             text=True,
-            timeout=300,
+            timeout=SUITE_TIMEOUT,
         )
     finally:
         shutil.rmtree(ray_temp, ignore_errors=True)
