@@ -299,7 +299,7 @@ SUITES = {
     "goals_point_maze_umaze": goal_suite((POINT_MAZE_UMAZE,)),
     "goals_point_maze_medium": goal_suite((POINT_MAZE_MEDIUM,)),
     # Pushing a block to the goal, far beyond the suite's budget (the zoo trains 1e6 steps): how far each gets in 50k
-    # steps, RFPG with relabelled goals against SAC and TQC + HER, one seed (about 50 minutes a run on one core)
+    # steps, RFPG with relabelled goals against SAC and TQC + HER, one seed (20-30 minutes a run beside another)
     "goals_fetch_push": Suite(
         ("rfpg_goals", "sac_her_goals", "tqc_her_goals"),
         (FETCH_PUSH,),
