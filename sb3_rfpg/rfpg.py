@@ -223,6 +223,10 @@ class RFPG(OffPolicyAlgorithm):
     :param horizon: number of steps H that the value target of a general state imagines through P and A-target
         before it bootstraps from G-target (model-based value expansion); imagined episodes end where the
         prediction network's learned end-of-episode model Ŵ says so. 1 is the one-step target of eq. 5
+    :param actor_horizon: number of steps that eq. 4 looks ahead: A maximises the value of an imagined rollout of this
+        many steps through P and A itself (the gradient flows through every step into A), read as the value targets
+        read theirs (Ŵ's ends, G at the last state). 1 is eq. 4, max G(P(s, A(s))): on a task where one step moves the
+        state little, an action's effect on G is then small beside G's errors
     :param target_batch_size: number of transitions into a target state (w = +1), drawn from all that the buffer
         holds, added to each batch's special states: the value loss (eq. 6) and P's Ŵ then see the rarest states
         at every step, not only in the few batches that happen to hold one; 0 disables it
@@ -308,6 +312,7 @@ class RFPG(OffPolicyAlgorithm):
         improvement_batch_size: int | None = 64,
         policy_delay: int = 2,
         horizon: int = 5,
+        actor_horizon: int = 1,
         target_batch_size: int = 16,
         random_action_repeat: int = 100,
         outcome_bound: bool = True,
@@ -340,6 +345,8 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"target_batch_size must be a number of samples >= 0, got {target_batch_size}")
         if horizon < 1:
             raise ValueError(f"horizon must be a positive number of imagined steps, got {horizon}")
+        if actor_horizon < 1:
+            raise ValueError(f"actor_horizon must be a positive number of imagined steps, got {actor_horizon}")
         if novelty_coef < 0:
             raise ValueError(f"novelty_coef must be a weight >= 0 (0 disables novelty exploration), got {novelty_coef}")
         if novelty_half_life <= 0:
@@ -379,6 +386,7 @@ class RFPG(OffPolicyAlgorithm):
         self.improvement_batch_size = improvement_batch_size
         self.policy_delay = policy_delay
         self.horizon = horizon
+        self.actor_horizon = actor_horizon
         self.target_batch_size = target_batch_size
         self.random_action_repeat = random_action_repeat
         self.outcome_bound = outcome_bound
@@ -569,9 +577,20 @@ class RFPG(OffPolicyAlgorithm):
         # G-target of every imagined state in one batched pass: (horizon, batch, 1)
         values = self.value_net_target(states.flatten(end_dim=1)).min(dim=1, keepdim=True).values
         values = values.reshape(self.horizon, -1, 1)
+        return self._imagined_value(states, values, end_probabilities)
+
+    def _imagined_value(self, states: th.Tensor, values: th.Tensor, end_probabilities: th.Tensor) -> th.Tensor:
+        """
+        ``imagined_value`` of an imagined rollout, shape (batch, 1). On a goal-conditioned task with
+        ``imagined_goal_w`` the imagined episode ends where the predicted achieved goal makes w != 0, and is worth that
+        w there.
+
+        :param states: the imagined states s_1 ... s_H, shape (H, batch, *obs_shape)
+        :param values: their values, shape (H, batch, 1)
+        :param end_probabilities: Ŵ's q_k for k < H - 1, shape (H - 1, batch, 1)
+        """
         if self.imagined_goal_w and isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer):
-            # The imagined episode ends where the predicted achieved goal makes w != 0, and is worth that w there
-            w = self._imagined_state_quantities(states)
+            w = self._imagined_state_quantities(states.detach())
             reached = w != 0
             values = th.where(reached, w, values)
             end_probabilities = th.maximum(end_probabilities, reached[:-1].float())
@@ -669,7 +688,10 @@ class RFPG(OffPolicyAlgorithm):
         policy_actions = self.actor(observations)
         predicted_next = self.predictor(observations, policy_actions, self._draw(residuals, len(observations)))
         action_values = self._action_values(predicted_next, self.value_net)
-        actor_loss = -action_values.mean()
+        if self.actor_horizon > 1:
+            actor_loss = -self._policy_rollout_value(predicted_next, residuals).mean()
+        else:
+            actor_loss = -action_values.mean()
         if self.n_action_samples > 0:
             n_improved = self.improvement_batch_size or len(observations)
             with th.no_grad():
@@ -678,6 +700,26 @@ class RFPG(OffPolicyAlgorithm):
             distances = ((policy_actions[:n_improved] - improvement_actions) ** 2).sum(dim=1, keepdim=True)
             actor_loss = actor_loss + self.improvement_coef * (better * distances).mean()
         return actor_loss
+
+    def _policy_rollout_value(self, predicted_next: th.Tensor, residuals: th.Tensor | None = None) -> th.Tensor:
+        """
+        eq. 4 over ``actor_horizon`` steps: the imagined value (``_imagined_value``) of the rollout s_1 = P(s, A(s)),
+        s_{k+1} = P(s_k, A(s_k)) (plus drawn residuals), with the values of ``_action_values``, shape (batch, 1). The
+        gradient reaches A through every imagined state; Ŵ's end probabilities are held fixed, so that A cannot gain
+        by moving the imagined ends.
+
+        :param predicted_next: s_1 = P(s, A(s)), with A's gradient, shape (batch, *obs_shape)
+        """
+        obs, n = predicted_next, len(predicted_next)
+        states, end_probabilities = [obs], []
+        for _ in range(self.actor_horizon - 1):
+            obs, end_probability = self.predictor.imagine(obs, self.actor(obs), self._draw(residuals, n))
+            states.append(obs)
+            # Ŵ is trained only with horizon > 1; without it no imagined step ends the episode
+            end_probabilities.append(end_probability.detach() if self.horizon > 1 else th.zeros_like(end_probability))
+        stacked = th.stack(states)
+        values = self._action_values(stacked.flatten(end_dim=1), self.value_net).reshape(self.actor_horizon, n, 1)
+        return self._imagined_value(stacked, values, th.stack(end_probabilities))
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # Switch to train mode (this affects batch norm / dropout)

@@ -66,6 +66,7 @@ def test_missing_state_quantity_fails_at_first_step(make_env):
         (dict(replay_buffer_class=ReplayBuffer), "StateQuantityReplayBuffer"),
         (dict(policy_delay=0), "policy_delay"),
         (dict(horizon=0), "horizon"),
+        (dict(actor_horizon=0), "actor_horizon"),
         (dict(target_batch_size=-1), "target_batch_size"),
         (dict(random_action_repeat=0), "random_action_repeat"),
         (dict(n_action_samples=4, improvement_batch_size=0), "improvement_batch_size"),

@@ -184,6 +184,43 @@ def test_special_state_model_learns_the_lake():
     assert (~predicted[(w == 0) & ~done]).float().mean() >= 0.9
 
 
+def test_policy_rollout_value_follows_the_action_network_through_p():
+    # P moves x one cell right per step and ends each step with probability 0.5; G rates a state x / 10
+    model = hand_set_model(horizon=3, delta=(0.5, 0.0), special_logit=0.0)
+    model.actor_horizon = 3
+    model._action_values = lambda states, value_net: states[:, :1] / 10
+    first = th.tensor([[1.5, 0.5]])
+    value = model._policy_rollout_value(first)
+    # s_1, s_2, s_3 at x = 1.5, 2.5, 3.5; the episode ends at s_1 with 0.5, at s_2 with 0.25, lasts to s_3 with 0.25
+    gamma = model.gamma
+    expected = gamma * 0.5 * 0.15 + gamma**2 * 0.25 * 0.25 + gamma**3 * 0.25 * 0.35
+    assert value.item() == pytest.approx(expected, rel=1e-5)
+
+
+def test_policy_rollout_gradient_reaches_the_action_network_only_through_states():
+    model = make_model(horizon=3, actor_horizon=3, n_action_samples=0, seed=0)
+    model.learn(150)
+    observations = th.as_tensor(model.replay_buffer.observations[:32, 0], device=model.device)
+    model.policy.zero_grad()
+    model._actor_loss(observations).backward()
+    actor_grads = [param.grad for param in model.actor.parameters()]
+    assert all(grad is not None for grad in actor_grads) and any(grad.abs().sum() > 0 for grad in actor_grads)
+    # Ŵ's end probabilities are held fixed: A cannot gain by moving where an imagined episode ends
+    assert all(param.grad is None or param.grad.abs().sum() == 0 for param in model.predictor.special_net.parameters())
+
+
+@pytest.mark.parametrize("actor_horizon", [1, 3])
+def test_actor_horizon_one_is_eq_4(actor_horizon):
+    model = make_model(horizon=3, actor_horizon=actor_horizon, n_action_samples=0, seed=0)
+    model.learn(150)
+    observations = th.as_tensor(model.replay_buffer.observations[:32, 0], device=model.device)
+    with th.no_grad():
+        one_step = -model._action_values(model.predictor(observations, model.actor(observations)), model.value_net).mean()
+        loss = model._actor_loss(observations)
+    # The residual draws are off (no residuals given), so eq. 4 is exactly -G(P(s, A(s)))
+    assert (loss.item() == pytest.approx(one_step.item())) == (actor_horizon == 1)
+
+
 def test_horizon_runs_and_is_deterministic():
     def train(seed):
         model = make_model(seed=seed, horizon=3, n_action_samples=4)
