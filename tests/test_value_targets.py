@@ -190,11 +190,15 @@ def test_policy_rollout_value_follows_the_action_network_through_p():
     model.actor_horizon = 3
     model._action_values = lambda states, value_net: states[:, :1] / 10
     first = th.tensor([[1.5, 0.5]])
-    value = model._policy_rollout_value(first)
+    value = model._policy_rollout_value(first, model.value_net)
     # s_1, s_2, s_3 at x = 1.5, 2.5, 3.5; the episode ends at s_1 with 0.5, at s_2 with 0.25, lasts to s_3 with 0.25
     gamma = model.gamma
     expected = gamma * 0.5 * 0.15 + gamma**2 * 0.25 * 0.25 + gamma**3 * 0.25 * 0.35
     assert value.item() == pytest.approx(expected, rel=1e-5)
+    # The policy-improvement term ranks its sampled actions by the same rollout value
+    with th.no_grad():
+        _, sampled_values = model._best_sampled_actions(th.tensor([[0.5, 0.5]]), model.value_net)
+    assert sampled_values.item() == pytest.approx(expected, rel=1e-5)
 
 
 def test_policy_rollout_gradient_reaches_the_action_network_only_through_states():
