@@ -71,6 +71,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     improvement_batch_size=8,
     policy_delay=3,
     horizon=3,
+    actor_horizon=2,
     target_batch_size=4,
     random_action_repeat=10,
     outcome_bound=False,
