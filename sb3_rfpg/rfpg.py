@@ -613,12 +613,17 @@ class RFPG(OffPolicyAlgorithm):
 
     def _best_sampled_actions(self, observations: th.Tensor, value_net: ValueNet) -> tuple[th.Tensor, th.Tensor]:
         """
-        The best of ``n_action_samples`` uniformly random actions under G(P(s, .)) (``_lookahead_values``) and its
-        value, shapes (batch, action_dim) and (batch, 1). Must be called under ``th.no_grad()``.
+        The best of ``n_action_samples`` uniformly random actions under G(P(s, .)) (with ``actor_horizon`` > 1 the
+        rollout that takes the action and then follows A) and its value, shapes (batch, action_dim) and (batch, 1).
+        Must be called under ``th.no_grad()``.
         """
         batch_size, n_samples = observations.shape[0], self.n_action_samples
         candidates = th.rand((batch_size, n_samples, get_action_dim(self.action_space)), device=self.device) * 2 - 1
-        values = self._lookahead_values(self.predictor.predict_candidates(observations, candidates), value_net)
+        if self.actor_horizon == 1:
+            values = self._action_values(self.predictor.predict_candidates(observations, candidates), value_net)
+        else:
+            repeated = observations.repeat_interleave(n_samples, dim=0)
+            values = self._policy_rollout_value(repeated, candidates.flatten(end_dim=1), value_net)
         values = values.reshape(batch_size, n_samples)
         best_values, best_idx = values.max(dim=1, keepdim=True)
         return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values
@@ -686,8 +691,11 @@ class RFPG(OffPolicyAlgorithm):
         G(P(s, .)) rates it higher.
         """
         policy_actions = self.actor(observations)
-        predicted_next = self.predictor(observations, policy_actions, self._draw(residuals, len(observations)))
-        action_values = self._lookahead_values(predicted_next, self.value_net, residuals)
+        if self.actor_horizon == 1:
+            predicted_next = self.predictor(observations, policy_actions, self._draw(residuals, len(observations)))
+            action_values = self._action_values(predicted_next, self.value_net)
+        else:
+            action_values = self._policy_rollout_value(observations, policy_actions, self.value_net, residuals)
         actor_loss = -action_values.mean()
         if self.n_action_samples > 0:
             n_improved = self.improvement_batch_size or len(observations)
@@ -698,41 +706,32 @@ class RFPG(OffPolicyAlgorithm):
             actor_loss = actor_loss + self.improvement_coef * (better * distances).mean()
         return actor_loss
 
-    def _lookahead_values(
-        self, predicted_next: th.Tensor, value_net: ValueNet, residuals: th.Tensor | None = None
-    ) -> th.Tensor:
-        """
-        The value of an action a at s, read from its predicted next state s_1 = P(s, a): ``_action_values`` at s_1
-        (eq. 4), or with ``actor_horizon`` > 1 the value of the rollout that follows A from s_1
-        (``_policy_rollout_value``), shape (batch, 1). eq. 4's gradient and the policy-improvement term's ranking both
-        read it.
-        """
-        if self.actor_horizon == 1:
-            return self._action_values(predicted_next, value_net)
-        return self._policy_rollout_value(predicted_next, value_net, residuals)
-
     def _policy_rollout_value(
-        self, predicted_next: th.Tensor, value_net: ValueNet, residuals: th.Tensor | None = None
+        self, observations: th.Tensor, actions: th.Tensor, value_net: ValueNet, residuals: th.Tensor | None = None
     ) -> th.Tensor:
         """
-        eq. 4 over ``actor_horizon`` steps: the imagined value (``_imagined_value``) of the rollout from s_1,
-        s_{k+1} = P(s_k, A(s_k)) (plus drawn residuals), with the values of ``_action_values``, shape (batch, 1). The
-        gradient reaches A through every imagined state; Ŵ's end probabilities are held fixed, so that A cannot gain
-        by moving the imagined ends.
+        eq. 4 over ``actor_horizon`` steps: the imagined value (``_imagined_value``) of the rollout that takes ``actions``
+        in s and then follows A, s_1 = P(s, a), s_{k+1} = P(s_k, A(s_k)) (plus drawn residuals), with the values of
+        ``_action_values``, shape (batch, 1). The gradient reaches A through every imagined state; Ŵ's end
+        probabilities are held fixed, so that A cannot gain by moving the imagined ends.
 
-        :param predicted_next: s_1 = P(s, a), shape (batch, *obs_shape)
+        :param observations: s, shape (batch, *obs_shape)
+        :param actions: a, shape (batch, action_dim)
         :param value_net: G, or G-target
         """
-        obs, n = predicted_next, len(predicted_next)
-        states, end_probabilities = [obs], []
-        for _ in range(self.actor_horizon - 1):
-            obs, end_probability = self.predictor.imagine(obs, self.actor(obs), self._draw(residuals, n))
+        obs, action, n = observations, actions, len(observations)
+        states, end_probabilities = [], []
+        for step in range(self.actor_horizon):
+            if step > 0:
+                action = self.actor(obs)
+            obs, end_probability = self.predictor.imagine(obs, action, self._draw(residuals, n))
             states.append(obs)
             # Ŵ is trained only with horizon > 1; without it no imagined step ends the episode
             end_probabilities.append(end_probability.detach() if self.horizon > 1 else th.zeros_like(end_probability))
         stacked = th.stack(states)
         values = self._action_values(stacked.flatten(end_dim=1), value_net).reshape(self.actor_horizon, n, 1)
-        return self._imagined_value(stacked, values, th.stack(end_probabilities))
+        # q_k: the probability that s_{k+1} ends the episode, for k < H - 1 (the last state takes the rest)
+        return self._imagined_value(stacked, values, th.stack(end_probabilities[:-1]))
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # Switch to train mode (this affects batch norm / dropout)

@@ -189,8 +189,7 @@ def test_policy_rollout_value_follows_the_action_network_through_p():
     model = hand_set_model(horizon=3, delta=(0.5, 0.0), special_logit=0.0)
     model.actor_horizon = 3
     model._action_values = lambda states, value_net: states[:, :1] / 10
-    first = th.tensor([[1.5, 0.5]])
-    value = model._policy_rollout_value(first, model.value_net)
+    value = model._policy_rollout_value(th.tensor([[0.5, 0.5]]), th.zeros((1, 2)), model.value_net)
     # s_1, s_2, s_3 at x = 1.5, 2.5, 3.5; the episode ends at s_1 with 0.5, at s_2 with 0.25, lasts to s_3 with 0.25
     gamma = model.gamma
     expected = gamma * 0.5 * 0.15 + gamma**2 * 0.25 * 0.25 + gamma**3 * 0.25 * 0.35
@@ -199,6 +198,21 @@ def test_policy_rollout_value_follows_the_action_network_through_p():
     with th.no_grad():
         _, sampled_values = model._best_sampled_actions(th.tensor([[0.5, 0.5]]), model.value_net)
     assert sampled_values.item() == pytest.approx(expected, rel=1e-5)
+
+
+def test_policy_rollout_value_ends_where_p_predicts_an_end():
+    # An imagined step one cell right that ends the episode when it reaches x >= 2.5: from x = 0.5 the rollout goes
+    # through s_1 at 1.5 (no end) and ends at s_2 at 2.5, worth gamma^2 * G(s_2), whatever s_3 is worth
+    model = make_model(horizon=3, actor_horizon=3, seed=0)
+    model._action_values = lambda states, value_net: states[:, :1] / 10
+
+    def imagine(obs, actions, noise=None):
+        next_obs = obs + th.tensor([1.0, 0.0])
+        return next_obs, (next_obs[:, :1] >= 2.5).float()
+
+    model.predictor.imagine = imagine
+    value = model._policy_rollout_value(th.tensor([[0.5, 0.5]]), th.zeros((1, 2)), model.value_net)
+    assert value.item() == pytest.approx(model.gamma**2 * 0.25, rel=1e-5)
 
 
 def test_policy_rollout_gradient_reaches_the_action_network_only_through_states():
