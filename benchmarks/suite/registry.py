@@ -267,9 +267,10 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=50,
     ),
-    # Reward-free on Gymnasium's own tasks: RFPG reads only w, the baselines the env's reward
+    # Reward-free on Gymnasium's own tasks: RFPG (its defaults and the suite's protocol) reads only w, the baselines the
+    # env's reward; rfpg_ou.yml, RFPG with the zoo's MountainCar exploration, runs with benchmarks.train
     "gym": Suite(
-        ("rfpg", "rfpg_ou", "ddpg_env", "ddpg_ou", "sac_env"),
+        ("rfpg", "ddpg_env", "ddpg_ou", "sac_env"),
         (MOUNTAIN_CAR, CARTPOLE),
         (0, 1, 2, 3, 4),
         {MOUNTAIN_CAR: 50_000, CARTPOLE: 20_000},
