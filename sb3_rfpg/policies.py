@@ -399,6 +399,9 @@ class RFPGPolicy(BasePolicy):
         observation space's bounds (RFPG sets it to ``(-clip_obs, clip_obs)`` under ``VecNormalize``)
     :param novelty: also build the networks of novelty exploration (RFPG sets it where ``novelty_coef > 0``): the
         novelty network (``NoveltyNet``), and the novelty value U(s) with its target, value networks of their own
+    :param predict_with_target: deterministic actions (``predict(obs, deterministic=True)``) come from A-target, the
+        Polyak average of A, instead of A (RFPG sets it from its ``predict_with_target``); the others, with which RFPG
+        trains, from A
     """
 
     actor: Actor
@@ -425,6 +428,7 @@ class RFPGPolicy(BasePolicy):
         n_values: int = 2,
         observation_bounds: tuple[float, float] | None = None,
         novelty: bool = False,
+        predict_with_target: bool = False,
     ):
         check_observation_space(observation_space)
         if optimizer_kwargs is None:
@@ -457,6 +461,7 @@ class RFPGPolicy(BasePolicy):
         self.n_values = n_values
         self.observation_bounds = observation_bounds
         self.novelty = novelty
+        self.predict_with_target = predict_with_target
         # The flat vector that the networks see, from a goal env's Dict
         self.goal_layout = GoalLayout(observation_space) if isinstance(observation_space, spaces.Dict) else None
         flat_space = observation_space if self.goal_layout is None else self.goal_layout.flat_space
@@ -536,6 +541,7 @@ class RFPGPolicy(BasePolicy):
                 n_values=self.n_values,
                 observation_bounds=self.observation_bounds,
                 novelty=self.novelty,
+                predict_with_target=self.predict_with_target,
                 lr_schedule=self._dummy_schedule,  # not needed for loading the policy alone
                 optimizer_class=self.optimizer_class,
                 optimizer_kwargs=self.optimizer_kwargs,
@@ -549,11 +555,13 @@ class RFPGPolicy(BasePolicy):
         return self._predict(observation, deterministic=deterministic)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
-        # The action network is deterministic; exploration (eps-greedy, action noise) is added by the algorithm
+        # The action network is deterministic; exploration (eps-greedy, action noise) is added by the algorithm, which
+        # acts with deterministic=False
         if isinstance(observation, dict):
             assert self.goal_layout is not None
             observation = self.goal_layout.flatten(observation)
-        return self.actor(observation)
+        actor = self.actor_target if deterministic and self.predict_with_target else self.actor
+        return actor(observation)
 
     def set_training_mode(self, mode: bool) -> None:
         # SB3 sets the mode at every env step and every update; walking the modules of a network that is already in

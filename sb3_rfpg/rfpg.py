@@ -227,6 +227,11 @@ class RFPG(OffPolicyAlgorithm):
         many steps through P and A itself (the gradient flows through every step into A), read as the value targets
         read theirs (Ŵ's ends, G at the last state). 1 is eq. 4, max G(P(s, A(s))): on a task where one step moves the
         state little, an action's effect on G is then small beside G's errors
+    :param predict_with_target: the deterministic action, ``predict(obs, deterministic=True)`` (with which SB3's
+        ``EvalCallback`` and the RL Zoo evaluate), is A-target's, the Polyak average of A (Algorithm 1, line 12),
+        instead of A's; training still acts with A. Where successive updates of A move between policies that
+        succeed and policies that fail (CartPole's cart that drifts off the track one way, then the other), the
+        average of the recent ones is the steadier policy to deploy (docs/algorithm.md, "Survival tasks")
     :param target_batch_size: number of transitions into a target state (w = +1), drawn from all that the buffer
         holds, added to each batch's special states: the value loss (eq. 6) and P's Ŵ then see the rarest states
         at every step, not only in the few batches that happen to hold one; 0 disables it
@@ -313,6 +318,7 @@ class RFPG(OffPolicyAlgorithm):
         policy_delay: int = 2,
         horizon: int = 5,
         actor_horizon: int = 1,
+        predict_with_target: bool = False,
         target_batch_size: int = 16,
         random_action_repeat: int = 100,
         outcome_bound: bool = True,
@@ -387,6 +393,7 @@ class RFPG(OffPolicyAlgorithm):
         self.policy_delay = policy_delay
         self.horizon = horizon
         self.actor_horizon = actor_horizon
+        self.predict_with_target = predict_with_target
         self.target_batch_size = target_batch_size
         self.random_action_repeat = random_action_repeat
         self.outcome_bound = outcome_bound
@@ -440,9 +447,14 @@ class RFPG(OffPolicyAlgorithm):
                 optimize_memory_usage=self.optimize_memory_usage,
                 **self.replay_buffer_kwargs,
             )
-        # The policy builds the novelty networks where they are used; the caller's policy_kwargs stay as given
+        # The policy builds the novelty networks where they are used and says which actor predicts deterministic
+        # actions; the caller's policy_kwargs stay as given
         policy_kwargs = self.policy_kwargs
-        self.policy_kwargs = {**policy_kwargs, "novelty": self.novelty_coef > 0}
+        self.policy_kwargs = {
+            **policy_kwargs,
+            "novelty": self.novelty_coef > 0,
+            "predict_with_target": self.predict_with_target,
+        }
         super()._setup_model()
         self.policy_kwargs = policy_kwargs
         self._create_aliases()

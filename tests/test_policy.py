@@ -129,6 +129,24 @@ def test_policy_delay(policy_delay):
         }
 
 
+@pytest.mark.parametrize("predict_with_target", [False, True])
+def test_predict_with_target(predict_with_target):
+    # Deterministic actions come from A-target where predict_with_target says so; training acts with A either way
+    model = make_model(seed=0, predict_with_target=predict_with_target)
+    model.learn(150)  # 50 gradient steps: A and A-target differ
+    observations = sample_observations()
+    with th.no_grad():
+        actor, target = (
+            model.policy.unscale_action(network(th.as_tensor(observations)).numpy())
+            for network in (model.actor, model.actor_target)
+        )
+    assert not np.allclose(actor, target)
+    deterministic, _ = model.predict(observations, deterministic=True)
+    np.testing.assert_allclose(deterministic, target if predict_with_target else actor, atol=1e-6)
+    # SB3's rollouts call predict(deterministic=False), which is A's action before exploration
+    np.testing.assert_allclose(model.predict(observations, deterministic=False)[0], actor, atol=1e-6)
+
+
 def test_policy_kwargs_of_the_caller_are_left_as_they_are():
     # Under VecNormalize the networks get the normalised bounds, on a copy of the caller's dict
     policy_kwargs = dict(net_arch=[8])

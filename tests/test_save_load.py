@@ -72,6 +72,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     policy_delay=3,
     horizon=3,
     actor_horizon=2,
+    predict_with_target=True,
     target_batch_size=4,
     random_action_repeat=10,
     outcome_bound=False,
@@ -130,6 +131,7 @@ def test_save_load_keeps_every_constructor_argument(tmp_path):
     assert loaded.replay_buffer.buffer_size == 5_000
     assert loaded.value_net.n_values == 3 and loaded.value_net(th.zeros((1, 2))).shape == (1, 3)
     assert loaded.actor.optimizer.param_groups[0]["lr"] == 5e-4
+    assert loaded.policy.predict_with_target
     # The novelty networks, their optimizers and the novelty scale are restored
     assert loaded.novelty_net is not None and loaded._novelty_scale == model._novelty_scale > 0
     for name in ("novelty_net", "novelty_value"):
