@@ -292,7 +292,9 @@ SUITES = {
     **{name: both_lakes_suite(algorithms) for name, algorithms in BASELINE_PIECES.items()},
     # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
     "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
-    "lunar": Suite(("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0,), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10),
+    "lunar": Suite(
+        ("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0, 1, 2, 3, 4), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10
+    ),
     # Goal-conditioned tasks, one piece per task (the union: "goals")
     "goals": goal_suite((FETCH_REACH, RANDOM_GOAL_LAKE, POINT_MAZE_UMAZE, POINT_MAZE_MEDIUM)),
     "goals_fetch_reach": goal_suite((FETCH_REACH,)),
