@@ -33,7 +33,7 @@ CONFIGS = sorted(path.stem for path in HYPERPARAMS.glob("*.yml"))
 # The goal-conditioned tasks' configs follow the zoo's FetchReach protocol, not the lakes' (test_goal_configs)
 GOAL_CONFIGS = [config for config in CONFIGS if config.endswith("_goals")]
 # The zoo's tuned settings for Gymnasium's tasks, where it has them (test_zoo_tuned_configs)
-ZOO_CONFIGS = ["sac_env"]
+ZOO_CONFIGS = ["sac_env", "tqc_env"]
 LAKE_CONFIGS = [config for config in CONFIGS if config not in (*GOAL_CONFIGS, *ZOO_CONFIGS)]
 # SAC under DDPG's reward designs (the rewards_sac suite); sac_goal.yml is also the horizon suite's, on both lakes
 SAC_DESIGNS = ("sac_shaped", "sac_shaped_weak", "sac_shaped_l1", "sac_goal_w3", "sac_potential")
@@ -100,6 +100,11 @@ def test_zoo_tuned_configs():
     assert sac_env[suite.MOUNTAIN_CAR] == zoo["MountainCarContinuous-v0"]
     protocol = {"n_timesteps": 20_000, "policy": "MlpPolicy", "batch_size": 256, "learning_starts": 1000}
     assert sac_env[suite.CARTPOLE] == {**protocol, "policy_kwargs": "dict(net_arch=[256, 256])"}
+    # The lander's are the zoo's, SAC's and TQC's, in the lunar suite's budget
+    for algo, config in (("sac", sac_env), ("tqc", yaml.safe_load((HYPERPARAMS / "tqc_env.yml").read_text()))):
+        tuned = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / f"{algo}.yml").read_text())
+        budget = suite.SUITES["lunar"].n_timesteps[suite.LUNAR_LANDER]
+        assert config[suite.LUNAR_LANDER] == {**tuned["LunarLanderContinuous-v3"], "n_timesteps": budget}
 
 
 @pytest.mark.parametrize("config", SAC_DESIGNS)

@@ -28,3 +28,19 @@ RewardFreeCartPoleContinuous-v1:
   learning_starts: 1000
   policy_kwargs: "dict(net_arch=[256, 256])"
 
+
+# The zoo's LunarLanderContinuous-v3 settings, in the lunar suite's budget of 100k steps (the zoo's is 5e5; its learning
+# rate decays linearly to 0 over the run's steps)
+RewardFreeLunarLanderContinuous-v3:
+  n_timesteps: 100000
+  policy: 'MlpPolicy'
+  batch_size: 256
+  learning_rate: lin_7.3e-4
+  buffer_size: 1000000
+  ent_coef: 'auto'
+  gamma: 0.99
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  learning_starts: 10000
+  policy_kwargs: "dict(net_arch=[400, 300])"

@@ -148,6 +148,7 @@ ALGORITHMS = {
     "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg.yml"),
     "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou.yml"),
     "sac_env": Algorithm("SAC (env reward, the zoo's where it has a config)", "sac", "sac_env.yml"),
+    "tqc_env": Algorithm("TQC (env reward, the zoo's)", "tqc", "tqc_env.yml"),
     "rfpg_ou": Algorithm("RFPG (OU noise 0.5, gamma 0.99)", "rfpg", "rfpg_ou.yml"),
     # Goal-conditioned tasks (goal_suite): RFPG with relabelled goals, its two ablations, and SAC and TQC + HER with the
     # zoo's FetchReach settings (and, on PointMaze, which the zoo has no config for, gamma 0.99 and [256, 256])
@@ -292,8 +293,15 @@ SUITES = {
     **{name: both_lakes_suite(algorithms) for name, algorithms in BASELINE_PIECES.items()},
     # MountainCar with RFPG's defaults (no per-env noise or gamma); the gym suite has the baselines
     "mountain_car": Suite(("rfpg",), (MOUNTAIN_CAR,), (0, 1, 2), {MOUNTAIN_CAR: 50_000}, n_evaluations=10, eval_episodes=10),
+    # The reward-free lander against DDPG, SAC and TQC on the env's shaped reward (SAC's and TQC's are the zoo's tuned
+    # settings), a fifth of the zoo's 5e5 steps
     "lunar": Suite(
-        ("rfpg", "ddpg_env"), (LUNAR_LANDER,), (0, 1, 2, 3, 4), {LUNAR_LANDER: 100_000}, n_evaluations=10, eval_episodes=10
+        ("rfpg", "ddpg_env", "sac_env", "tqc_env"),
+        (LUNAR_LANDER,),
+        (0, 1, 2, 3, 4),
+        {LUNAR_LANDER: 100_000},
+        n_evaluations=10,
+        eval_episodes=10,
     ),
     # Goal-conditioned tasks, one piece per task (the union: "goals")
     "goals": goal_suite((FETCH_REACH, RANDOM_GOAL_LAKE, POINT_MAZE_UMAZE, POINT_MAZE_MEDIUM)),
