@@ -26,6 +26,7 @@ MOUNTAIN_CAR, LUNAR_LANDER, CARTPOLE = (
     "RewardFreeLunarLanderContinuous-v3",
     "RewardFreeCartPoleContinuous-v1",
 )
+FETCH_REACH, FETCH_PUSH = "FetchReach-v4", "FetchPush-v4"
 # The same lakes as goal-conditioned tasks (envs/goal_lake.py), for the baselines with HER
 GOAL_LAKES = {LAKE4: "ContinuousFrozenLakeGoal-v0", LAKE8: "ContinuousFrozenLakeGoal8x8-v0"}
 LAKES = (LAKE4, LAKE8, *GOAL_LAKES.values())
@@ -34,7 +35,7 @@ SURVIVAL_ENVS = (CARTPOLE,)
 # Evaluate the lakes from the fixed start with the sparse reward r = w (the env's defaults), whatever the training env
 # The Monitor logs whether each training episode reached a target (the per-seed diagnosis reads it) where the env's own
 # info has is_success: the Monitor wraps the env below a config's env_wrapper (PointMaze's success is renamed above it)
-SUCCESS_LOGGING_ENVS = (*LAKES, MOUNTAIN_CAR, LUNAR_LANDER, "FetchReach-v4", "FetchPush-v4")
+SUCCESS_LOGGING_ENVS = (*LAKES, MOUNTAIN_CAR, LUNAR_LANDER, FETCH_REACH, FETCH_PUSH)
 SUCCESS_MONITOR_KWARGS = "dict(info_keywords=('is_success',))"
 
 
@@ -67,7 +68,6 @@ SMOKE_LAKE = "RandomLake4x4-map0-speed0.5"
 # Goal-conditioned tasks: the 4x4 goal lake with a new random goal (a frozen cell) in every episode, and
 # Gymnasium-Robotics' FetchReach and PointMaze (a new start and goal cell in every episode; the episode ends at the goal)
 RANDOM_GOAL_LAKE = "RandomGoalLake4x4"
-FETCH_REACH, FETCH_PUSH = "FetchReach-v4", "FetchPush-v4"
 POINT_MAZE_UMAZE, POINT_MAZE_MEDIUM = "PointMazeUMaze", "PointMazeMedium"
 TASKS: dict[str, Task] = {
     **RANDOM_LAKES,
