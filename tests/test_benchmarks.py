@@ -495,7 +495,7 @@ def test_per_seed_diagnosis_off_the_lakes(tmp_path):
     runs = [run for run in suite.plan(suite.SUITES["lunar"]) if run.seed == 0]
     assert all("monitor_kwargs:dict(info_keywords=('is_success',))" in run.command(tmp_path) for run in runs)
     results = {}
-    for run, logged in zip(runs, (True, False), strict=True):
+    for run, logged in zip(runs[:2], (True, False), strict=True):
         folder = run.folder(tmp_path) / run.algorithm.algo / f"{run.gym_id}_1"
         folder.mkdir(parents=True)
         np.savez(
