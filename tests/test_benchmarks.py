@@ -101,9 +101,10 @@ def test_zoo_tuned_configs():
     protocol = {"n_timesteps": 20_000, "policy": "MlpPolicy", "batch_size": 256, "learning_starts": 1000}
     assert sac_env[suite.CARTPOLE] == {**protocol, "policy_kwargs": "dict(net_arch=[256, 256])"}
     # The lander's are the zoo's, SAC's and TQC's, in the lunar suite's budget
-    for algo, config in (("sac", sac_env), ("tqc", yaml.safe_load((HYPERPARAMS / "tqc_env.yml").read_text()))):
-        tuned = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / f"{algo}.yml").read_text())
-        budget = suite.SUITES["lunar"].n_timesteps[suite.LUNAR_LANDER]
+    budget = suite.SUITES["lunar"].n_timesteps[suite.LUNAR_LANDER]
+    tqc_zoo = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / "tqc.yml").read_text())
+    tqc_env = yaml.safe_load((HYPERPARAMS / "tqc_env.yml").read_text())
+    for tuned, config in ((zoo, sac_env), (tqc_zoo, tqc_env)):
         assert config[suite.LUNAR_LANDER] == {**tuned["LunarLanderContinuous-v3"], "n_timesteps": budget}
 
 

@@ -28,7 +28,6 @@ RewardFreeCartPoleContinuous-v1:
   learning_starts: 1000
   policy_kwargs: "dict(net_arch=[256, 256])"
 
-
 # The zoo's LunarLanderContinuous-v3 settings, in the lunar suite's budget of 100k steps (the zoo's is 5e5; its learning
 # rate decays linearly to 0 over the run's steps)
 RewardFreeLunarLanderContinuous-v3:
