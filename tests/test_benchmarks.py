@@ -647,3 +647,39 @@ def test_is_success_info_wrapper():
     env.reset(seed=0)
     with pytest.raises(KeyError, match="no 'success' key"):
         env.step(np.zeros(2, dtype=np.float32))
+
+
+class _FailsAfterThreeSteps(gym.Env):
+    """Every episode ends in a failure (w = -1) at its third step, or is cut by the time limit there (``cut``)."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+
+    def __init__(self, cut: bool = False):
+        self.cut = cut
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.steps = 0
+        return np.zeros(1, dtype=np.float32), {}
+
+    def step(self, action):
+        self.steps += 1
+        end = self.steps == 3
+        w = -1.0 if end and not self.cut else 0.0
+        obs = np.full(1, 0.1 * self.steps, dtype=np.float32)
+        return obs, 0.0, end and not self.cut, end and self.cut, {"state_quantity": w}
+
+
+def test_action_spread():
+    # With G = 0 everywhere no action moves it, and its error at step t is gamma^(3 - t): median gamma^2
+    from benchmarks.action_spread import action_spread
+
+    model = RFPG("MlpPolicy", _FailsAfterThreeSteps(), policy_kwargs=dict(net_arch=[8]), seed=0)
+    for parameter in model.policy.value_net.parameters():
+        parameter.data.zero_()
+    measured = action_spread(model, _FailsAfterThreeSteps(), episodes=2)
+    assert measured == pytest.approx({"episodes": 2, "states": 6, "spread": 0.0, "error": model.gamma**2, "below": 1.0})
+    # Episodes cut by the time limit have no outcome to measure G's error against
+    with pytest.raises(ValueError, match="no episode ended in a target or a failure"):
+        action_spread(model, _FailsAfterThreeSteps(cut=True), episodes=2)
