@@ -18,7 +18,8 @@ median over rounds and the ratios RFPG / other (``--reference``: another row / o
     python -m benchmarks.speed --rounds 3 --env-steps 1000 --gradient-steps 1000
     python -m benchmarks.speed --algos 'RFPG (relabelled goals)' "RFPG (relabelled goals, FetchReach's settings)" \\
         'SAC + HER' 'TQC + HER' --reference 'RFPG (relabelled goals)' --output benchmarks/results/speed_goals.md
-    python -m benchmarks.speed --algos 'RFPG' 'RFPG (novelty_coef=1)' 'DDPG' --output benchmarks/results/speed_novelty.md
+    python -m benchmarks.speed --algos 'RFPG' 'RFPG (novelty_coef=1)' 'RFPG (novelty_coef=1, disagreement)' 'DDPG' \\
+        --output benchmarks/results/speed_novelty.md
 """
 
 import argparse
@@ -62,6 +63,8 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     ),
     # Novelty exploration: the novelty network and the novelty value U, trained at every gradient step
     "RFPG (novelty_coef=1)": (RFPG, {"novelty_coef": 1.0}),
+    # ... with an ensemble of five prediction networks as the novelty network
+    "RFPG (novelty_coef=1, disagreement)": (RFPG, {"novelty_coef": 1.0, "novelty_source": "disagreement"}),
     # Version 0.7's defaults: one gradient step per env step
     "RFPG 0.7 (train_freq=1)": (RFPG, {"train_freq": 1}),
     # The defaults that 0.6 added, each left out: the residual noise, the outcome bound, the Fourier features

@@ -15,6 +15,8 @@ from torch.nn import functional as F
 from sb3_rfpg.goals import GOAL_KEYS, GoalLayout, is_goal_space
 
 NET_ARCH_KEYS = ("pi", "vf", "pn")
+# What novelty exploration measures: nothing, the error of a random network distillation, an ensemble's disagreement
+NOVELTY_SOURCES = (None, "rnd", "disagreement")
 
 
 def check_box_observation_space(observation_space: spaces.Space) -> None:
@@ -373,6 +375,81 @@ class NoveltyNet(BaseModel):
         return (self.distilled_net(features) - self.random_net(features)).pow(2).mean(dim=1, keepdim=True)
 
 
+class DisagreementNet(BaseModel):
+    """
+    Novelty of a transition by the disagreement of an ensemble of prediction networks (Pathak et al. 2019; Plan2Explore,
+    Sekar et al. 2020): ``n_members`` models of s' - s given (s, a), each as P's ``delta_net`` (the change of the
+    observation over the space's half-widths), initialised apart and trained on the same transitions. Where the
+    transitions have been seen they agree; where they have not, each extrapolates its own way. The variance of
+    their predictions needs no reward and no target, and it stays low where the env itself is noisy but well known,
+    where a model's error would not.
+
+    :param observation_space: Observation space (a Box)
+    :param action_space: Action space
+    :param net_arch: hidden layer sizes of each member
+    :param features_extractor: features extractor for the observation
+    :param features_dim: number of features
+    :param activation_fn: activation function
+    :param normalize_images: whether to normalize images (unused for Box observations)
+    :param n_members: number of prediction networks in the ensemble
+    :param predicted_mask: as ``PredictionNet``'s: 0.0 for each coordinate that no step changes (None: none)
+    """
+
+    features_extractor: BaseFeaturesExtractor
+    half_width: th.Tensor
+    predicted_mask: th.Tensor
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        n_members: int = 5,
+        predicted_mask: np.ndarray | None = None,
+    ):
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        if n_members < 2:
+            raise ValueError(f"An ensemble needs at least 2 members to disagree, got n_members={n_members}")
+        self.n_members = n_members
+        obs_dim = int(np.prod(observation_space.shape))
+        _, half_width = _box_bounds(observation_space)
+        self.register_buffer("half_width", th.as_tensor(half_width))
+        mask = np.ones(obs_dim, dtype=np.float32) if predicted_mask is None else np.asarray(predicted_mask, dtype=np.float32)
+        self.register_buffer("predicted_mask", th.as_tensor(mask))
+        layers: list[nn.Module] = []
+        sizes = [features_dim + get_action_dim(action_space), *net_arch]
+        for in_features, out_features in itertools.pairwise(sizes):
+            layers += [EnsembleLinear(n_members, in_features, out_features), activation_fn()]
+        layers.append(EnsembleLinear(n_members, sizes[-1], obs_dim))
+        self.delta_nets = nn.Sequential(*layers)
+
+    def predict_deltas(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """:return: each member's predicted (s' - s) / half_width, shape (n_members, batch, obs_dim)"""
+        inputs = th.cat([self.extract_features(obs, self.features_extractor), actions], dim=1)
+        return self.delta_nets(inputs.unsqueeze(0).expand(self.n_members, -1, -1)) * self.predicted_mask
+
+    def loss(self, obs: th.Tensor, actions: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """
+        :return: the members' mean squared error on the observed change (eq. 7 for each of them, in P's units), and
+            the disagreement on each transition (detached), shape (batch, 1)
+        """
+        deltas = self.predict_deltas(obs, actions)
+        target = (th.flatten(next_obs, start_dim=1) - th.flatten(obs, start_dim=1)) / self.half_width
+        disagreement = deltas.detach().var(dim=0).mean(dim=1, keepdim=True)
+        return F.mse_loss(deltas, target.unsqueeze(0).expand_as(deltas)), disagreement
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """:return: the disagreement of the members on each (s, a), the variance of their predictions averaged over the
+        coordinates, shape (batch, 1)"""
+        return self.predict_deltas(obs, actions).var(dim=0).mean(dim=1, keepdim=True)
+
+
 class RFPGPolicy(BasePolicy):
     """
     Policy class of RFPG: the action network A and its target, the state-value network G and its target,
@@ -397,8 +474,9 @@ class RFPGPolicy(BasePolicy):
     :param n_values: Number of value heads in G; the value target takes their minimum
     :param observation_bounds: ``(low, high)`` of the observations the networks see, when they differ from the
         observation space's bounds (RFPG sets it to ``(-clip_obs, clip_obs)`` under ``VecNormalize``)
-    :param novelty: also build the networks of novelty exploration (RFPG sets it where ``novelty_coef > 0``): the
-        novelty network (``NoveltyNet``), and the novelty value U(s) with its target, value networks of their own
+    :param novelty: also build the networks of novelty exploration (RFPG sets it where ``novelty_coef > 0``, from its
+        ``novelty_source``): the novelty network, ``NoveltyNet`` for ``"rnd"`` or ``DisagreementNet`` for
+        ``"disagreement"``, and the novelty value U(s) with its target, value networks of their own; None: none
     :param predict_with_target: deterministic actions (``predict(obs, deterministic=True)``) come from A-target, the
         Polyak average of A, instead of A (RFPG sets it from its ``predict_with_target``); the others, with which RFPG
         trains, from A
@@ -409,7 +487,7 @@ class RFPGPolicy(BasePolicy):
     value_net: ValueNet
     value_net_target: ValueNet
     predictor: PredictionNet
-    novelty_net: NoveltyNet | None
+    novelty_net: NoveltyNet | DisagreementNet | None
     novelty_value: ValueNet | None
     novelty_value_target: ValueNet | None
 
@@ -427,10 +505,12 @@ class RFPGPolicy(BasePolicy):
         optimizer_kwargs: dict[str, Any] | None = None,
         n_values: int = 2,
         observation_bounds: tuple[float, float] | None = None,
-        novelty: bool = False,
+        novelty: str | None = None,
         predict_with_target: bool = False,
     ):
         check_observation_space(observation_space)
+        if novelty not in NOVELTY_SOURCES:
+            raise ValueError(f"novelty must be one of {NOVELTY_SOURCES}, got {novelty!r}")
         if optimizer_kwargs is None:
             optimizer_kwargs = {}
             # The fused Adam kernel steps all of a network's parameters at once: with small networks the optimizer
@@ -484,8 +564,11 @@ class RFPGPolicy(BasePolicy):
         self.value_net_target.load_state_dict(self.value_net.state_dict())
 
         self.novelty_net = self.novelty_value = self.novelty_value_target = None
-        if self.novelty:
+        if self.novelty == "rnd":
             self.novelty_net = NoveltyNet(**self._net_kwargs("vf")).to(self.device)
+        elif self.novelty == "disagreement":
+            self.novelty_net = DisagreementNet(**self._net_kwargs("pn"), predicted_mask=self._predicted_mask()).to(self.device)
+        if self.novelty is not None:
             self.novelty_value = ValueNet(**self._net_kwargs("vf"), n_values=1).to(self.device)
             self.novelty_value_target = ValueNet(**self._net_kwargs("vf"), n_values=1).to(self.device)
             self.novelty_value_target.load_state_dict(self.novelty_value.state_dict())
@@ -528,9 +611,12 @@ class RFPGPolicy(BasePolicy):
     def make_value_net(self) -> ValueNet:
         return ValueNet(**self._net_kwargs("vf"), n_values=self.n_values).to(self.device)
 
+    def _predicted_mask(self) -> np.ndarray | None:
+        """The coordinates that a step changes (a goal task's desired goal stays), None: all of them."""
+        return None if self.goal_layout is None else self.goal_layout.predicted_mask()
+
     def make_predictor(self) -> PredictionNet:
-        mask = None if self.goal_layout is None else self.goal_layout.predicted_mask()
-        return PredictionNet(**self._net_kwargs("pn"), predicted_mask=mask).to(self.device)
+        return PredictionNet(**self._net_kwargs("pn"), predicted_mask=self._predicted_mask()).to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()

@@ -21,6 +21,7 @@ from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, re
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer, is_goal_space
 from sb3_rfpg.policies import (
     Actor,
+    DisagreementNet,
     MlpPolicy,
     MultiInputPolicy,
     NoveltyNet,
@@ -251,13 +252,16 @@ class RFPG(OffPolicyAlgorithm):
         (docs/algorithm.md, "Exploration")
     :param novelty_coef: weight beta of the novelty value U in the action network's objective: A maximises
         G(P(s, A(s))) + beta * U(P(s, A(s))) (eq. 4), and the policy-improvement term ranks its sampled actions by the
-        same sum. U(s) is the discounted novelty ahead of s, learned from the error of a random network distillation
-        (``NoveltyNet``), so that A goes where the states are unlike those seen: exploration that keeps going where
-        held random actions never reach a target. The weight decays as targets are stored (``novelty_half_life``), and
-        A acts from ``learning_starts`` on, not randomly until the first outcome (``explore_until_outcome`` is
-        unused). 0 disables it (docs/algorithm.md, "Exploration")
+        same sum. U(s) is the discounted novelty ahead of s (``novelty_source``), so that A goes where the states are
+        unlike those seen: exploration that keeps going where held random actions never reach a target. The weight
+        decays as targets are stored (``novelty_half_life``), and A acts from ``learning_starts`` on, not randomly
+        until the first outcome (``explore_until_outcome`` is unused). 0 disables it (docs/algorithm.md, "Exploration")
     :param novelty_half_life: number of stored target transitions after which beta is half of ``novelty_coef``:
         beta = novelty_coef / (1 + n_targets / novelty_half_life)
+    :param novelty_source: what the novelty of a transition (s, a, s') is: ``"rnd"``, the error of a random network
+        distillation at s' (``NoveltyNet``: states unlike those seen), or ``"disagreement"``, the variance of an
+        ensemble of prediction networks at (s, a) (``DisagreementNet``: where the model of the env is unsure).
+        Unused without novelty
     :param imagined_goal_w: on a goal-conditioned task, read the w of each imagined state from the achieved goal that
         P predicts (the env's ``compute_state_quantity``) and end the imagined episode where it is not 0, with that w;
         Ŵ and G still see what it does not (a failure the goals cannot tell, a time limit). False: Ŵ and G alone, as on
@@ -292,7 +296,7 @@ class RFPG(OffPolicyAlgorithm):
     value_net: ValueNet
     value_net_target: ValueNet
     predictor: PredictionNet
-    novelty_net: NoveltyNet | None
+    novelty_net: NoveltyNet | DisagreementNet | None
     novelty_value: ValueNet | None
     novelty_value_target: ValueNet | None
 
@@ -326,6 +330,7 @@ class RFPG(OffPolicyAlgorithm):
         explore_until_outcome: bool = True,
         novelty_coef: float = 0.0,
         novelty_half_life: float = 10.0,
+        novelty_source: str = "rnd",
         imagined_goal_w: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
@@ -357,6 +362,8 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"novelty_coef must be a weight >= 0 (0 disables novelty exploration), got {novelty_coef}")
         if novelty_half_life <= 0:
             raise ValueError(f"novelty_half_life must be a positive number of target transitions, got {novelty_half_life}")
+        if novelty_source not in ("rnd", "disagreement"):
+            raise ValueError(f"novelty_source must be 'rnd' or 'disagreement', got {novelty_source!r}")
         if improvement_batch_size is not None and improvement_batch_size < 1:
             raise ValueError(f"improvement_batch_size must be a number of states >= 1 or None, got {improvement_batch_size}")
         super().__init__(
@@ -402,6 +409,7 @@ class RFPG(OffPolicyAlgorithm):
         self.imagined_goal_w = imagined_goal_w
         self.novelty_coef = novelty_coef
         self.novelty_half_life = novelty_half_life
+        self.novelty_source = novelty_source
         # Running mean of the batches' novelty, which u(s') is relative to (0: no batch yet)
         self._novelty_scale = 0.0
         # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
@@ -452,7 +460,7 @@ class RFPG(OffPolicyAlgorithm):
         policy_kwargs = self.policy_kwargs
         self.policy_kwargs = {
             **policy_kwargs,
-            "novelty": self.novelty_coef > 0,
+            "novelty": self.novelty_source if self.novelty_coef > 0 else None,
             "predict_with_target": self.predict_with_target,
         }
         super()._setup_model()
@@ -661,23 +669,29 @@ class RFPG(OffPolicyAlgorithm):
 
     def _novelty_losses(self, sampled: StateQuantitySamples) -> tuple[th.Tensor, th.Tensor]:
         """
-        The losses of novelty exploration on the sampled transitions: the novelty network distils its random network
-        on the next states s', and U(s) regresses to ``_novelty_value_targets``.
+        The losses of novelty exploration on the sampled transitions: the novelty network's own (the distillation of
+        its random network at s', or each ensemble member's eq. 7 on (s, a, s')), and U(s) regressed to
+        ``_novelty_value_targets`` of the novelty it measures on each transition.
         """
         assert self.novelty_net is not None and self.novelty_value is not None
-        errors = self.novelty_net(sampled.next_observations)
+        if isinstance(self.novelty_net, DisagreementNet):
+            novelty_loss, novelty = self.novelty_net.loss(sampled.observations, sampled.actions, sampled.next_observations)
+        else:
+            errors = self.novelty_net(sampled.next_observations)
+            novelty_loss, novelty = errors.mean(), errors.detach()
         with th.no_grad():
-            targets = self._novelty_value_targets(errors, sampled.next_observations)
-        return errors.mean(), F.mse_loss(self.novelty_value(sampled.observations), targets)
+            targets = self._novelty_value_targets(novelty, sampled.next_observations)
+        return novelty_loss, F.mse_loss(self.novelty_value(sampled.observations), targets)
 
     def _novelty_value_targets(self, errors: th.Tensor, next_observations: th.Tensor) -> th.Tensor:
         """
-        U's targets (1 - gamma) * u(s') + gamma * U-target(s'), where u(s') is the distillation error at s' relative to
-        the running mean of the batches' errors (1: as novel as the states learned from), shape (batch, 1). Novelty
-        does not end with the episode (as in RND): a state where episodes end is no less worth visiting. Must be called
-        under ``th.no_grad()``; updates the running mean.
+        U's targets (1 - gamma) * u + gamma * U-target(s'), where u is the novelty of the transition (s, a, s')
+        relative to the running mean of the batches' novelty (1: as novel as the transitions learned from), shape
+        (batch, 1). Novelty does not end with the episode (as in RND): a state where episodes end is no less worth
+        visiting. Must be called under ``th.no_grad()``; updates the running mean.
 
-        :param errors: the novelty network's error at each s', shape (batch, 1)
+        :param errors: the novelty of each transition (the distillation error at s', or the disagreement at (s, a)),
+            shape (batch, 1)
         """
         assert self.novelty_value_target is not None
         batch_novelty = errors.mean().item()
@@ -790,7 +804,7 @@ class RFPG(OffPolicyAlgorithm):
             self.value_net.optimizer.step()
 
             if self.novelty_net is not None and self.novelty_value is not None:
-                # Novelty exploration: the novelty network on the states reached, the novelty value U on the transitions
+                # Novelty exploration: the novelty network on the transitions, the novelty value U on what it measures
                 novelty_loss, novelty_value_loss = self._novelty_losses(sampled)
                 novelty_losses.append(novelty_loss.item())
                 novelty_value_losses.append(novelty_value_loss.item())

@@ -4,7 +4,7 @@ import torch as th
 from helpers import ENV_ID, make_model
 from stable_baselines3.common.logger import configure
 
-from sb3_rfpg.policies import NoveltyNet
+from sb3_rfpg.policies import DisagreementNet, NoveltyNet, RFPGPolicy
 
 
 def test_without_novelty_no_novelty_networks():
@@ -31,6 +31,32 @@ def test_novelty_is_highest_where_no_state_was_seen():
         assert novelty_net(unseen).mean() > 2 * novelty_net(seen).mean()
     # The random network is not trained
     assert not any(parameter.requires_grad for parameter in novelty_net.random_net.parameters())
+
+
+def test_disagreement_is_highest_where_no_transition_was_seen():
+    # Trained on the moves of the left half of the 4x4 lake, the members agree there and not on the right half
+    th.manual_seed(0)
+    model = make_model(seed=0, novelty_coef=1.0, novelty_source="disagreement")
+    novelty_net = model.novelty_net
+    assert isinstance(novelty_net, DisagreementNet) and novelty_net.n_members == 5
+    seen = th.rand((256, 2)) * th.tensor([2.0, 4.0])
+    actions = th.rand((256, 2)) * 2 - 1
+    for _ in range(300):
+        loss, disagreement = novelty_net.loss(seen, actions, seen + 0.1 * actions)
+        novelty_net.optimizer.zero_grad()
+        loss.backward()
+        novelty_net.optimizer.step()
+    with th.no_grad():
+        # What loss measures on the transitions is what forward measures
+        th.testing.assert_close(novelty_net(seen, actions), novelty_net.loss(seen, actions, seen)[1])
+        assert novelty_net(seen + th.tensor([2.0, 0.0]), actions).mean() > 2 * novelty_net(seen, actions).mean()
+    assert disagreement.shape == (256, 1) and not disagreement.requires_grad
+
+
+def test_disagreement_needs_two_members():
+    model = make_model(seed=0, novelty_coef=1.0, novelty_source="disagreement")
+    with pytest.raises(ValueError, match="2 members"):
+        DisagreementNet(**model.policy._net_kwargs("pn"), n_members=1)
 
 
 def test_novelty_weight_decays_with_stored_targets():
@@ -74,8 +100,9 @@ def test_novelty_acts_from_learning_starts():
     assert np.abs(buffer.actions[50:150, 0] - policy_actions).max() < 0.5
 
 
-def test_novelty_trains_and_logs(tmp_path):
-    model = make_model(ENV_ID, novelty_coef=1.0, seed=0, learning_starts=50)
+@pytest.mark.parametrize("source", ["rnd", "disagreement"])
+def test_novelty_trains_and_logs(tmp_path, source):
+    model = make_model(ENV_ID, novelty_coef=1.0, novelty_source=source, seed=0, learning_starts=50)
     model.set_logger(configure(str(tmp_path), ["csv"]))
     before = [parameter.detach().clone() for parameter in model.novelty_value_target.parameters()]
     model.learn(200)
@@ -87,7 +114,13 @@ def test_novelty_trains_and_logs(tmp_path):
     assert not all(th.equal(a, b) for a, b in zip(before, after, strict=True))
 
 
-@pytest.mark.parametrize("kwargs", [dict(novelty_coef=-0.1), dict(novelty_half_life=0.0)])
+@pytest.mark.parametrize("kwargs", [dict(novelty_coef=-0.1), dict(novelty_half_life=0.0), dict(novelty_source="count")])
 def test_invalid_novelty_arguments(kwargs):
     with pytest.raises(ValueError, match="novelty"):
         make_model(**kwargs)
+
+
+def test_invalid_novelty_networks():
+    model = make_model(seed=0)
+    with pytest.raises(ValueError, match="novelty must be one of"):
+        RFPGPolicy(model.observation_space, model.action_space, lambda _: 1e-3, novelty=True)

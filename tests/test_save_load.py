@@ -11,7 +11,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 
 from sb3_rfpg import RFPG, StateQuantityReplayBuffer
-from sb3_rfpg.policies import BoxNormalizeExtractor
+from sb3_rfpg.policies import BoxNormalizeExtractor, DisagreementNet
 from sb3_rfpg_envs import ContinuousFrozenLakeEnv
 
 
@@ -81,6 +81,7 @@ NON_DEFAULT_ARGUMENTS = dict(
     imagined_goal_w=False,
     novelty_coef=0.5,
     novelty_half_life=3.0,
+    novelty_source="disagreement",
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -133,7 +134,7 @@ def test_save_load_keeps_every_constructor_argument(tmp_path):
     assert loaded.actor.optimizer.param_groups[0]["lr"] == 5e-4
     assert loaded.policy.predict_with_target
     # The novelty networks, their optimizers and the novelty scale are restored
-    assert loaded.novelty_net is not None and loaded._novelty_scale == model._novelty_scale > 0
+    assert isinstance(loaded.novelty_net, DisagreementNet) and loaded._novelty_scale == model._novelty_scale > 0
     for name in ("novelty_net", "novelty_value"):
         saved, restored = getattr(model, name).optimizer.state_dict(), getattr(loaded, name).optimizer.state_dict()
         assert nested_equal(saved["state"], restored["state"]), name
