@@ -176,9 +176,11 @@ def weak_valley_success(seed: int, n_steps: int, n_episodes: int = 10, **kwargs)
 
 
 @pytest.mark.slow
-def test_novelty_reaches_the_flag_of_the_weak_valley():
-    # Seed 0 reaches the flag in training after about 11,000 steps and its policy is at 90 % at 15,000
-    success, n_reached = weak_valley_success(seed=0, n_steps=16_000, novelty_coef=1.0)
+@pytest.mark.parametrize("source", ["rnd", "disagreement"])
+def test_novelty_reaches_the_flag_of_the_weak_valley(source):
+    # Seed 0 reaches the flag in training after 10,000-13,000 steps with either source, and its policy is at 100 % at
+    # 16,000 (docs/algorithm.md, "Disagreement")
+    success, n_reached = weak_valley_success(seed=0, n_steps=16_000, novelty_coef=1.0, novelty_source=source)
     assert n_reached > 0 and success >= 0.8
 
 
