@@ -174,7 +174,52 @@ class ValueNet(BaseModel):
         return values.squeeze(-1).T
 
 
-class PredictionNet(BaseModel):
+class ObservationChangeModel(BaseModel):
+    """
+    Base of the models of a step's change of the observation, s' - s over the observation space's half-widths (the
+    units of P's ``delta_net``, better conditioned than s' itself).
+
+    :param observation_space: Observation space (a Box)
+    :param action_space: Action space
+    :param features_extractor: features extractor for the observation
+    :param normalize_images: whether to normalize images (unused for Box observations)
+    :param predicted_mask: 1.0 for each coordinate of s that is predicted, 0.0 for one that no step changes (the
+        desired goal of a goal-conditioned task); None: every coordinate
+    """
+
+    features_extractor: BaseFeaturesExtractor
+    half_width: th.Tensor
+    predicted_mask: th.Tensor
+
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        action_space: spaces.Box,
+        features_extractor: BaseFeaturesExtractor,
+        normalize_images: bool = True,
+        predicted_mask: np.ndarray | None = None,
+    ):
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.obs_dim = int(np.prod(observation_space.shape))
+        _, half_width = _box_bounds(observation_space)
+        self.register_buffer("half_width", th.as_tensor(half_width))
+        mask = (
+            np.ones(self.obs_dim, dtype=np.float32) if predicted_mask is None else np.asarray(predicted_mask, dtype=np.float32)
+        )
+        self.register_buffer("predicted_mask", th.as_tensor(mask))
+
+    def _inputs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """:return: the features of s and the action a, the input of every model of the change"""
+        return th.cat([self.extract_features(obs, self.features_extractor), actions], dim=1)
+
+    def delta_target(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
+        """:return: the label of eq. 7 in the units of the predicted change, shape (batch, obs_dim)"""
+        return (th.flatten(next_obs, start_dim=1) - th.flatten(obs, start_dim=1)) / self.half_width
+
+
+class PredictionNet(ObservationChangeModel):
     """
     Prediction network P(s, a) -> s' of eq. 7: the agent's model of the environment, with a learned model Ŵ(s, a)
     of whether the state it leads to is special.
@@ -199,11 +244,8 @@ class PredictionNet(BaseModel):
         desired goal of a goal-conditioned task); None: P predicts every coordinate
     """
 
-    features_extractor: BaseFeaturesExtractor
-    half_width: th.Tensor
     low: th.Tensor
     high: th.Tensor
-    predicted_mask: th.Tensor
 
     def __init__(
         self,
@@ -216,23 +258,13 @@ class PredictionNet(BaseModel):
         normalize_images: bool = True,
         predicted_mask: np.ndarray | None = None,
     ):
-        super().__init__(
-            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
-        )
+        super().__init__(observation_space, action_space, features_extractor, normalize_images, predicted_mask)
         self.obs_shape = observation_space.shape
-        obs_dim = int(np.prod(observation_space.shape))
-        _, half_width = _box_bounds(observation_space)
-        self.register_buffer("half_width", th.as_tensor(half_width))
         self.register_buffer("low", th.as_tensor(np.asarray(observation_space.low, dtype=np.float32).ravel()))
         self.register_buffer("high", th.as_tensor(np.asarray(observation_space.high, dtype=np.float32).ravel()))
-        mask = np.ones(obs_dim, dtype=np.float32) if predicted_mask is None else np.asarray(predicted_mask, dtype=np.float32)
-        self.register_buffer("predicted_mask", th.as_tensor(mask))
         input_dim = features_dim + get_action_dim(action_space)
-        self.delta_net = nn.Sequential(*create_mlp(input_dim, obs_dim, net_arch, activation_fn))
+        self.delta_net = nn.Sequential(*create_mlp(input_dim, self.obs_dim, net_arch, activation_fn))
         self.special_net = nn.Sequential(*create_mlp(input_dim, 1, net_arch, activation_fn))
-
-    def _inputs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        return th.cat([self.extract_features(obs, self.features_extractor), actions], dim=1)
 
     def predict(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """
@@ -245,10 +277,6 @@ class PredictionNet(BaseModel):
     def predict_delta(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """:return: the predicted (s' - s) / half_width, shape (batch, obs_dim)"""
         return self.delta_net(self._inputs(obs, actions)) * self.predicted_mask
-
-    def delta_target(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
-        """:return: the label of eq. 7 in the units of ``predict_delta``, shape (batch, obs_dim)"""
-        return (th.flatten(next_obs, start_dim=1) - th.flatten(obs, start_dim=1)) / self.half_width
 
     def loss(
         self,
@@ -375,7 +403,7 @@ class NoveltyNet(BaseModel):
         return (self.distilled_net(features) - self.random_net(features)).pow(2).mean(dim=1, keepdim=True)
 
 
-class DisagreementNet(BaseModel):
+class DisagreementNet(ObservationChangeModel):
     """
     Novelty of a transition by the disagreement of an ensemble of prediction networks (Pathak et al. 2019; Plan2Explore,
     Sekar et al. 2020): ``n_members`` models of s' - s given (s, a), each as P's ``delta_net`` (the change of the
@@ -395,10 +423,6 @@ class DisagreementNet(BaseModel):
     :param predicted_mask: as ``PredictionNet``'s: 0.0 for each coordinate that no step changes (None: none)
     """
 
-    features_extractor: BaseFeaturesExtractor
-    half_width: th.Tensor
-    predicted_mask: th.Tensor
-
     def __init__(
         self,
         observation_space: spaces.Box,
@@ -411,27 +435,20 @@ class DisagreementNet(BaseModel):
         n_members: int = 5,
         predicted_mask: np.ndarray | None = None,
     ):
-        super().__init__(
-            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
-        )
         if n_members < 2:
             raise ValueError(f"An ensemble needs at least 2 members to disagree, got n_members={n_members}")
+        super().__init__(observation_space, action_space, features_extractor, normalize_images, predicted_mask)
         self.n_members = n_members
-        obs_dim = int(np.prod(observation_space.shape))
-        _, half_width = _box_bounds(observation_space)
-        self.register_buffer("half_width", th.as_tensor(half_width))
-        mask = np.ones(obs_dim, dtype=np.float32) if predicted_mask is None else np.asarray(predicted_mask, dtype=np.float32)
-        self.register_buffer("predicted_mask", th.as_tensor(mask))
         layers: list[nn.Module] = []
         sizes = [features_dim + get_action_dim(action_space), *net_arch]
         for in_features, out_features in itertools.pairwise(sizes):
             layers += [EnsembleLinear(n_members, in_features, out_features), activation_fn()]
-        layers.append(EnsembleLinear(n_members, sizes[-1], obs_dim))
+        layers.append(EnsembleLinear(n_members, sizes[-1], self.obs_dim))
         self.delta_nets = nn.Sequential(*layers)
 
     def predict_deltas(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """:return: each member's predicted (s' - s) / half_width, shape (n_members, batch, obs_dim)"""
-        inputs = th.cat([self.extract_features(obs, self.features_extractor), actions], dim=1)
+        inputs = self._inputs(obs, actions)
         return self.delta_nets(inputs.unsqueeze(0).expand(self.n_members, -1, -1)) * self.predicted_mask
 
     def loss(self, obs: th.Tensor, actions: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
@@ -440,7 +457,7 @@ class DisagreementNet(BaseModel):
             the disagreement on each transition (detached), shape (batch, 1)
         """
         deltas = self.predict_deltas(obs, actions)
-        target = (th.flatten(next_obs, start_dim=1) - th.flatten(obs, start_dim=1)) / self.half_width
+        target = self.delta_target(obs, next_obs)
         disagreement = deltas.detach().var(dim=0).mean(dim=1, keepdim=True)
         return F.mse_loss(deltas, target.unsqueeze(0).expand_as(deltas)), disagreement
 
