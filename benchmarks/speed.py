@@ -77,6 +77,8 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     # step, and the for-loop Adam
     **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
     "RFPG (target_batch_size=0)": (RFPG, {"target_batch_size": 0}),
+    # eq. 4 over imagined rollouts of A: the gradient and the ranking of the sampled actions see 5 steps ahead
+    "RFPG (actor_horizon=5)": (RFPG, {"actor_horizon": 5}),
     # The policy-improvement term: off (as in 0.3), and over the whole batch instead of its first 64 states
     "RFPG (n_action_samples=0)": (RFPG, {"n_action_samples": 0}),
     "RFPG (improvement_batch_size=None)": (RFPG, {"improvement_batch_size": None}),

@@ -102,6 +102,8 @@ class Algorithm:
 
 ALGORITHMS = {
     "rfpg": Algorithm("RFPG", "rfpg", "rfpg.yml"),
+    # eq. 4 over 5 imagined steps of A (docs/algorithm.md, "Looking further ahead in eq. 4")
+    "rfpg_lookahead": Algorithm("RFPG (actor_horizon=5)", "rfpg", "rfpg.yml", {"actor_horizon": "5"}),
     "ddpg": Algorithm("DDPG (r = w)", "ddpg", "ddpg.yml"),
     "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
     # The reward a practitioner writes: r = 10 w - d / n per step
@@ -253,6 +255,8 @@ SUITES = {
     # Both lakes, paper protocol: RFPG against the baselines to beat, DDPG and SAC with a practitioner's hand-shaped
     # reward
     "horizon": both_lakes_suite(("ddpg_goal", "sac_goal")),
+    # Both lakes with eq. 4 over 5 imagined steps of A, against RFPG's defaults (the horizon suite's runs, shared)
+    "lookahead": both_lakes_suite(("rfpg_lookahead",)),
     "paper": both_lakes_suite(("ddpg", "ddpg_shaped", "td3", "sac")),
     # Claim (2) of §3.2: RFPG, which has no reward, against DDPG under seven reward designs (the report's "Sensitivity
     # to the reward design" gives each design's success, the best, the worst and the spread)
@@ -280,7 +284,7 @@ SUITES = {
     ),
     # Unseen lakes: generate_random_map lakes of two sizes at two speeds, one training seed per map
     "random_lakes": Suite(
-        ("rfpg", "ddpg_goal"),
+        ("rfpg", "rfpg_lookahead", "ddpg_goal"),
         tuple(RANDOM_LAKES),
         (0,),
         {name: 20_000 if task.env_kwargs["size"] == 6 else 30_000 for name, task in RANDOM_LAKES.items()},
