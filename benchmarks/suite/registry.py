@@ -102,7 +102,7 @@ class Algorithm:
 
 ALGORITHMS = {
     "rfpg": Algorithm("RFPG", "rfpg", "rfpg.yml"),
-    # eq. 4 over 5 imagined steps of A (docs/algorithm.md, "Looking further ahead in eq. 4")
+    # eq. 4 over 5 imagined steps of A (docs/algorithm.md, "Looking further ahead on the slow lakes")
     "rfpg_lookahead": Algorithm("RFPG (actor_horizon=5)", "rfpg", "rfpg.yml", {"actor_horizon": "5"}),
     "ddpg": Algorithm("DDPG (r = w)", "ddpg", "ddpg.yml"),
     "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
