@@ -55,8 +55,8 @@ ContinuousFrozenLakeGoal-v0:
 # goal (continuing_task=False) and w is +1 within the env's own success radius, 0.45. The zoo has no PointMaze config:
 # RFPG's defaults (gamma 0.99, held random actions) with normalize and the normalised observation itself as the
 # networks' features, as on Fetch, and the [256, 256] networks of the suite's SAC and TQC + HER on PointMaze
-PointMaze_UMaze-v3: &point-maze
-  n_timesteps: 30000
+PointMaze_Medium-v3: &point-maze
+  n_timesteps: 100000
   policy: 'MultiInputPolicy'
   normalize: True
   policy_kwargs: "dict(net_arch=[256, 256], features_extractor_kwargs=dict(n_frequencies=0))"
@@ -64,6 +64,10 @@ PointMaze_UMaze-v3: &point-maze
     - sb3_rfpg.GoalStateQuantityWrapper:
         distance_threshold: 0.45
 
-PointMaze_Medium-v3:
+# UMaze's goals lie around one wall, which the ball must go away from the goal to pass: A follows eq. 4 over 5 imagined
+# steps (actor_horizon 5), so that a step towards the detour is ranked by where it leads (docs/goals.md, "Looking
+# further ahead on UMaze")
+PointMaze_UMaze-v3:
   <<: *point-maze
-  n_timesteps: 100000
+  n_timesteps: 30000
+  actor_horizon: 5
