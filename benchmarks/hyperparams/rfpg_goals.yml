@@ -64,9 +64,9 @@ PointMaze_Medium-v3: &point-maze
     - sb3_rfpg.GoalStateQuantityWrapper:
         distance_threshold: 0.45
 
-# UMaze's goals lie around one wall, which the ball must go away from the goal to pass: A follows eq. 4 over 5 imagined
-# steps (actor_horizon 5), so that a step towards the detour is ranked by where it leads (docs/goals.md, "Looking
-# further ahead on UMaze")
+# On UMaze a goal in the other arm lies behind the inner wall, and the ball must first move away from it: A follows
+# eq. 4 over 5 imagined steps (actor_horizon 5), so that a step into the detour is ranked by where it leads
+# (docs/goals.md, "Looking further ahead on UMaze")
 PointMaze_UMaze-v3:
   <<: *point-maze
   n_timesteps: 30000
