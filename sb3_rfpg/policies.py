@@ -242,10 +242,14 @@ class PredictionNet(ObservationChangeModel):
     :param normalize_images: whether to normalize images (unused for Box observations)
     :param predicted_mask: 1.0 for each coordinate of s that P predicts, 0.0 for one that no step changes (the
         desired goal of a goal-conditioned task); None: P predicts every coordinate
+    :param standardize_deltas: ``delta_net`` predicts each coordinate's change in units of its standard deviation,
+        ``delta_scale`` (fitted by ``fit_delta_scale``), so that eq. 7 weighs every coordinate alike; without it, in
+        the half-width units alone
     """
 
     low: th.Tensor
     high: th.Tensor
+    delta_scale: th.Tensor | None
 
     def __init__(
         self,
@@ -257,9 +261,11 @@ class PredictionNet(ObservationChangeModel):
         activation_fn: type[nn.Module] = nn.ReLU,
         normalize_images: bool = True,
         predicted_mask: np.ndarray | None = None,
+        standardize_deltas: bool = False,
     ):
         super().__init__(observation_space, action_space, features_extractor, normalize_images, predicted_mask)
         self.obs_shape = observation_space.shape
+        self.register_buffer("delta_scale", th.ones(self.obs_dim) if standardize_deltas else None)
         self.register_buffer("low", th.as_tensor(np.asarray(observation_space.low, dtype=np.float32).ravel()))
         self.register_buffer("high", th.as_tensor(np.asarray(observation_space.high, dtype=np.float32).ravel()))
         input_dim = features_dim + get_action_dim(action_space)
@@ -272,11 +278,27 @@ class PredictionNet(ObservationChangeModel):
         extracted once for both networks.
         """
         inputs = self._inputs(obs, actions)
-        return self.delta_net(inputs) * self.predicted_mask, self.special_net(inputs)
+        return self._delta(self.delta_net(inputs)), self.special_net(inputs)
 
     def predict_delta(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """:return: the predicted (s' - s) / half_width, shape (batch, obs_dim)"""
-        return self.delta_net(self._inputs(obs, actions)) * self.predicted_mask
+        return self._delta(self.delta_net(self._inputs(obs, actions)))
+
+    def _delta(self, output: th.Tensor) -> th.Tensor:
+        """``delta_net``'s output in the units of ``predict_delta``, the coordinates that no step changes zeroed"""
+        if self.delta_scale is not None:
+            output = output * self.delta_scale
+        return output * self.predicted_mask
+
+    @th.no_grad()
+    def fit_delta_scale(self, obs: th.Tensor, next_obs: th.Tensor) -> None:
+        """
+        Sets ``delta_scale`` to the standard deviation of each coordinate's change over the transitions (s, s') given,
+        1 where a coordinate does not change.
+        """
+        assert self.delta_scale is not None, "built without standardize_deltas"
+        std = self.delta_target(obs, next_obs).std(dim=0)
+        self.delta_scale.copy_(th.where(std > 1e-6, std, th.ones_like(std)))
 
     def loss(
         self,
@@ -310,6 +332,8 @@ class PredictionNet(ObservationChangeModel):
             special_loss = F.binary_cross_entropy_with_logits(special_logits, special_labels, pos_weight=pos_weight)
         delta_target = self.delta_target(obs[:n_predicted], next_obs[:n_predicted])
         residuals = (delta_target - predicted_delta).detach()
+        if self.delta_scale is not None:
+            return F.mse_loss(predicted_delta / self.delta_scale, delta_target / self.delta_scale), special_loss, residuals
         return F.mse_loss(predicted_delta, delta_target), special_loss, residuals
 
     def predict_special_logit(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
@@ -349,7 +373,7 @@ class PredictionNet(ObservationChangeModel):
         # W [f; a] + b = (W_f f + b) + W_a a
         hidden = F.linear(features, first.weight[:, :n_features], first.bias).unsqueeze(1)
         hidden = (hidden + F.linear(actions, first.weight[:, n_features:])).reshape(batch_size * n_candidates, -1)
-        predicted_delta = self.delta_net[1:](hidden) * self.predicted_mask
+        predicted_delta = self._delta(self.delta_net[1:](hidden))
         return self.next_observation(obs.repeat_interleave(n_candidates, dim=0), predicted_delta)
 
     def imagine(self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
@@ -497,6 +521,9 @@ class RFPGPolicy(BasePolicy):
     :param predict_with_target: deterministic actions (``predict(obs, deterministic=True)``) come from A-target, the
         Polyak average of A, instead of A (RFPG sets it from its ``predict_with_target``); the others, with which RFPG
         trains, from A
+    :param standardize_deltas: P predicts each coordinate's change in units of its standard deviation over the first
+        transitions it is trained on (RFPG fits it before its first gradient step), not in the observation space's
+        half-widths alone; for observations whose coordinates change on different scales
     """
 
     actor: Actor
@@ -524,6 +551,7 @@ class RFPGPolicy(BasePolicy):
         observation_bounds: tuple[float, float] | None = None,
         novelty: str | None = None,
         predict_with_target: bool = False,
+        standardize_deltas: bool = False,
     ):
         check_observation_space(observation_space)
         if novelty not in NOVELTY_SOURCES:
@@ -559,6 +587,7 @@ class RFPGPolicy(BasePolicy):
         self.observation_bounds = observation_bounds
         self.novelty = novelty
         self.predict_with_target = predict_with_target
+        self.standardize_deltas = standardize_deltas
         # The flat vector that the networks see, from a goal env's Dict
         self.goal_layout = GoalLayout(observation_space) if isinstance(observation_space, spaces.Dict) else None
         flat_space = observation_space if self.goal_layout is None else self.goal_layout.flat_space
@@ -633,7 +662,9 @@ class RFPGPolicy(BasePolicy):
         return None if self.goal_layout is None else self.goal_layout.predicted_mask()
 
     def make_predictor(self) -> PredictionNet:
-        return PredictionNet(**self._net_kwargs("pn"), predicted_mask=self._predicted_mask()).to(self.device)
+        return PredictionNet(
+            **self._net_kwargs("pn"), predicted_mask=self._predicted_mask(), standardize_deltas=self.standardize_deltas
+        ).to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -645,6 +676,7 @@ class RFPGPolicy(BasePolicy):
                 observation_bounds=self.observation_bounds,
                 novelty=self.novelty,
                 predict_with_target=self.predict_with_target,
+                standardize_deltas=self.standardize_deltas,
                 lr_schedule=self._dummy_schedule,  # not needed for loading the policy alone
                 optimizer_class=self.optimizer_class,
                 optimizer_kwargs=self.optimizer_kwargs,

@@ -529,6 +529,12 @@ class RFPG(OffPolicyAlgorithm):
             self._repeats_left[explore] -= 1
         return action, buffer_action
 
+    def _fit_delta_scale(self, n_transitions: int = 10_000) -> None:
+        """P's ``delta_scale``: each coordinate's standard deviation of s' - s over up to ``n_transitions`` stored ones."""
+        assert self.replay_buffer is not None
+        samples = self.replay_buffer.sample(min(self.replay_buffer.size(), n_transitions), env=self._vec_normalize_env)
+        self.predictor.fit_delta_scale(samples.observations, samples.next_observations)
+
     def _sample_batch(self, batch_size: int) -> "TrainingBatch":
         """
         Algorithm 1 line 8: ``batch_size`` samples (s, a, s', w) from the experience pool, followed by
@@ -766,6 +772,8 @@ class RFPG(OffPolicyAlgorithm):
 
         prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
         novelty_losses, novelty_value_losses = [], []
+        if self._n_updates == 0 and self.predictor.delta_scale is not None:
+            self._fit_delta_scale()
         for _ in range(gradient_steps):
             self._n_updates += 1
             # Algorithm 1 line 8: n samples (s, a, s', w) from the experience pool, and the extra target transitions

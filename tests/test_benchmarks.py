@@ -12,6 +12,7 @@ import numpy as np
 import optuna
 import pytest
 import rl_zoo3
+import torch as th
 import yaml
 
 from benchmarks import planner, speed, suite
@@ -683,3 +684,18 @@ def test_action_spread():
     # Episodes cut by the time limit have no outcome to measure G's error against
     with pytest.raises(ValueError, match="no episode ended in a target or a failure"):
         action_spread(model, _FailsAfterThreeSteps(cut=True), episodes=2)
+
+
+def test_model_error_pieces():
+    # The transitions are whole episodes, and the flight is where no leg touches and the lander is above 0.25
+    from benchmarks.model_error import collect, in_flight, train_predictor
+
+    observations, actions, next_observations = collect(50, 0.3, 0, np.random.default_rng(0))
+    assert len(observations) == len(actions) == len(next_observations) >= 50
+    th.testing.assert_close(observations[1:20], next_observations[:19])
+    assert in_flight(observations, next_observations)[:10].all()
+    touching = observations.clone()
+    touching[0, 6] = 1.0
+    assert not in_flight(touching, next_observations)[0]
+    predictor = train_predictor(True, (observations, actions, next_observations), n_steps=2, batch_size=8)
+    assert predictor.delta_scale is not None and not th.equal(predictor.delta_scale, th.ones(8))

@@ -67,6 +67,48 @@ def test_perfect_predictor_reproduces_next_observation(vec_normalize):
     th.testing.assert_close(predicted, data.next_observations)
 
 
+def test_standardized_deltas_are_fitted_before_the_first_gradient_step(tmp_path):
+    # P's delta_scale is each coordinate's standard deviation of the change over the stored transitions, fitted once
+    model = make_model(seed=0, learning_starts=300, policy_kwargs=dict(net_arch=[16, 16], standardize_deltas=True))
+    predictor = model.predictor
+    assert predictor.delta_scale is not None and th.equal(predictor.delta_scale, th.ones(2))
+    model.learn(301)
+    data = model.replay_buffer.sample(300)
+    with th.no_grad():
+        std = predictor.delta_target(data.observations, data.next_observations).std(dim=0)
+    th.testing.assert_close(predictor.delta_scale, std, rtol=0.2, atol=0.0)
+    fitted = predictor.delta_scale.clone()
+    model.learn(200, reset_num_timesteps=False)
+    assert th.equal(predictor.delta_scale, fitted)
+    model.save(tmp_path / "model.zip")
+    assert th.equal(RFPG.load(tmp_path / "model.zip").predictor.delta_scale, fitted)
+
+
+def test_standardized_deltas_predict_in_the_same_units():
+    # delta_net predicts in units of delta_scale; every prediction comes back in half-width units, and eq. 7 is the
+    # squared error in standardised units
+    model = make_model(seed=0, policy_kwargs=dict(net_arch=[16, 16], standardize_deltas=True))
+    predictor = model.predictor
+    assert predictor.delta_scale is not None
+    predictor.delta_scale.copy_(th.tensor([0.1, 0.5]))
+    observations = th.as_tensor(sample_observations(8))
+    actions, next_observations = th.rand((8, 2)) * 2 - 1, th.as_tensor(sample_observations(8, seed=1))
+    with th.no_grad():
+        output = predictor.delta_net(predictor._inputs(observations, actions))
+        th.testing.assert_close(predictor.predict_delta(observations, actions), output * predictor.delta_scale)
+        candidates = predictor.predict_candidates(observations, actions.unsqueeze(1))
+        th.testing.assert_close(candidates, predictor(observations, actions))
+        loss, _, _ = predictor.loss(observations, actions, next_observations)
+        target = predictor.delta_target(observations, next_observations) / predictor.delta_scale
+        th.testing.assert_close(loss, ((output - target) ** 2).mean())
+
+
+def test_half_width_deltas_by_default():
+    # Without standardize_deltas P has no delta_scale: its state dict is that of a model saved without the option
+    predictor = make_model(seed=0).predictor
+    assert predictor.delta_scale is None and "delta_scale" not in predictor.state_dict()
+
+
 @pytest.mark.parametrize("net_arch", [[16, 16], []])
 def test_predicted_candidates_are_the_predictions_of_repeated_states(net_arch):
     # The policy-improvement term rates several actions per state: P's first layer splits into the state's part,

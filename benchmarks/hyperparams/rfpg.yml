@@ -42,10 +42,15 @@ RewardFreeCartPoleContinuous-v1:
   predict_with_target: True
   policy_kwargs: "dict(net_arch=[256, 256])"
 
-# learning_starts as the zoo's DDPG and TD3 on LunarLanderContinuous-v3
+# learning_starts as the zoo's DDPG and TD3 on LunarLanderContinuous-v3. A survival task until it lands, as CartPole:
+# plain epsilon-greedy and A-target deployed. P predicts each coordinate's change in units of its standard deviation
+# (standardize_deltas): in the half-widths of the observation space a leg's contact flag changes by 2 where a frame's
+# velocity changes by 0.002, and eq. 7 learns the contacts and not the flight (docs/algorithm.md, "Standardised changes")
 RewardFreeLunarLanderContinuous-v3:
   n_timesteps: 100000
   policy: 'MlpPolicy'
   batch_size: 256
   learning_starts: 10000
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  random_action_repeat: 1
+  predict_with_target: True
+  policy_kwargs: "dict(net_arch=[64, 64], standardize_deltas=True)"
