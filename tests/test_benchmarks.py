@@ -67,18 +67,21 @@ def test_hyperparams_files(config):
         # CartPole has wider networks (docs/algorithm.md, "Survival tasks"), but for the OU variants' earlier rows
         wide = env_id == suite.CARTPOLE and not config.endswith("_ou")
         assert policy_kwargs.pop("net_arch") == ([256, 256] if wide else [64, 64])
-        # The paper's Algorithm 1 has one value network of the observation alone (test_paper_config_is_the_paper_preset)
-        assert policy_kwargs == ({} if config != "rfpg_paper" else paper_hyperparams()["policy_kwargs"])
+        # The paper's Algorithm 1 has one value network of the observation alone (test_paper_config_is_the_paper_preset);
+        # on the lander P predicts standardised changes (docs/algorithm.md, "Standardised changes")
+        lander = config == "rfpg" and env_id == suite.LUNAR_LANDER
+        expected_kwargs = dict(standardize_deltas=True) if lander else {}
+        assert policy_kwargs == (expected_kwargs if config != "rfpg_paper" else paper_hyperparams()["policy_kwargs"])
         assert entry["batch_size"] == 256
         if config.startswith(("ddpg", "td3", "rfpg_ou")):
             noise = ("ornstein-uhlenbeck", 0.5) if config.endswith("_ou") else ("normal", 0.1)
             assert (entry["noise_type"], entry["noise_std"]) == noise
         if config == "rfpg":
             # Everything else is RFPG's own default (rfpg_ou.yml is the tuned variant), but for plain epsilon-greedy and
-            # A-target's deterministic actions on the tasks whose only outcome is a failure (docs/algorithm.md,
-            # "Survival tasks")
+            # A-target's deterministic actions on the tasks where a held random action ends the episode in a failure
+            # (docs/algorithm.md, "Survival tasks")
             protocol = {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs"}
-            survival = {"random_action_repeat", "predict_with_target"} if env_id in suite.SURVIVAL_ENVS else set()
+            survival = {"random_action_repeat", "predict_with_target"} if env_id in suite.SURVIVAL_ENVS or lander else set()
             assert set(entry) <= protocol | {"gamma"} | survival
             assert entry.get("random_action_repeat", 1) == 1
         if env_id in suite.LAKES:
