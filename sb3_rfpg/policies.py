@@ -332,9 +332,9 @@ class PredictionNet(ObservationChangeModel):
             special_loss = F.binary_cross_entropy_with_logits(special_logits, special_labels, pos_weight=pos_weight)
         delta_target = self.delta_target(obs[:n_predicted], next_obs[:n_predicted])
         residuals = (delta_target - predicted_delta).detach()
-        if self.delta_scale is not None:
-            return F.mse_loss(predicted_delta / self.delta_scale, delta_target / self.delta_scale), special_loss, residuals
-        return F.mse_loss(predicted_delta, delta_target), special_loss, residuals
+        # eq. 7 in the units delta_net predicts: standardised where delta_scale is set
+        scale = 1.0 if self.delta_scale is None else self.delta_scale
+        return F.mse_loss(predicted_delta / scale, delta_target / scale), special_loss, residuals
 
     def predict_special_logit(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Ŵ(s, a): the logit of the probability that s' is special, shape (batch, 1)"""
