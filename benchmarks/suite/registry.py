@@ -13,6 +13,8 @@ from benchmarks.zoo import HYPERPARAMS
 
 ROOT = Path(__file__).parent.parent.parent
 RESULTS = Path(__file__).parent.parent / "results"
+# Where a suite trains unless told to write the committed results: a folder of the user's own, which git ignores
+LOCAL_RESULTS = RESULTS / "local"
 LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
 SUCCESS_THRESHOLD = 0.9
 # The widest row of learning-curve panels; the value maps show the first MAX_VALUE_MAPS lakes
@@ -155,6 +157,8 @@ ALGORITHMS = {
     # Goal-conditioned tasks (goal_suite): RFPG with relabelled goals, its two ablations, and SAC and TQC + HER with the
     # zoo's FetchReach settings (and, on PointMaze, which the zoo has no config for, gamma 0.99 and [256, 256])
     "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals.yml"),
+    # RFPG(policy, env) with no tuning argument: only what each task fixes (rfpg_defaults.yml)
+    "rfpg_defaults": Algorithm("RFPG (defaults)", "rfpg", "rfpg_defaults.yml"),
     "rfpg_goals_no_relabelling": Algorithm(
         "RFPG (no relabelling)", "rfpg", "rfpg_goals.yml", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
     ),
@@ -322,6 +326,24 @@ SUITES = {
         {FETCH_PUSH: GOAL_TASK_STEPS[FETCH_PUSH]},
         n_evaluations=10,
         eval_episodes=30,
+    ),
+    # RFPG's defaults beside the tuned RFPG and the strongest baselines, on each suite's protocol, one piece per task
+    # (the tuned and baseline rows are those suites' runs, shared)
+    "defaults_fetch_reach": Suite(
+        ("rfpg_defaults", "rfpg_goals", "sac_her_goals", "tqc_her_goals"),
+        (FETCH_REACH,),
+        (0, 1, 2, 3, 4),
+        {FETCH_REACH: GOAL_TASK_STEPS[FETCH_REACH]},
+        n_evaluations=10,
+        eval_episodes=30,
+    ),
+    "defaults_cartpole": Suite(
+        ("rfpg_defaults", "rfpg", "ddpg_env", "ddpg_ou", "sac_env"),
+        (CARTPOLE,),
+        (0, 1, 2, 3, 4),
+        {CARTPOLE: 20_000},
+        n_evaluations=10,
+        eval_episodes=10,
     ),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(
