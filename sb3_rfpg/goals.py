@@ -58,6 +58,24 @@ class GoalLayout:
         """The dict of arrays of flat vectors of shape (batch, flat_dim)."""
         return {key: flat[:, self.slices[key]].reshape(-1, *self.boxes[key].shape) for key in GOAL_KEYS}
 
+    def pool_goals(self, mean: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """
+        The statistics of the flat observation with the achieved and the desired goal's pooled (the mean and variance
+        of the two parts taken together, each given half the weight), so that a standardised achieved goal equals the
+        standardised desired goal where the two are equal: the goal's distance reads in one unit.
+
+        :param mean: each coordinate's mean, shape (flat_dim,)
+        :param var: each coordinate's variance, shape (flat_dim,)
+        :return: new arrays, the pooled mean and variance
+        """
+        mean, var = np.array(mean, dtype=np.float64), np.array(var, dtype=np.float64)
+        achieved, desired = (mean[self.achieved], var[self.achieved]), (mean[self.desired], var[self.desired])
+        pooled_mean = (achieved[0] + desired[0]) / 2
+        pooled_var = (achieved[1] + desired[1]) / 2 + ((achieved[0] - desired[0]) / 2) ** 2
+        for part in (self.achieved, self.desired):
+            mean[part], var[part] = pooled_mean, pooled_var
+        return mean, var
+
     def predicted_mask(self) -> np.ndarray:
         """1.0 on the coordinates that the prediction network predicts; 0.0 on the desired goal, which no step changes."""
         mask = np.ones(self.flat_space.shape, dtype=np.float32)

@@ -15,6 +15,8 @@ from torch.nn import functional as F
 from sb3_rfpg.goals import GOAL_KEYS, GoalLayout, is_goal_space
 
 NET_ARCH_KEYS = ("pi", "vf", "pn")
+# Where the networks clip a standardised coordinate, in standard deviations (VecNormalize's clip_obs)
+CLIP_STANDARDIZED = 10.0
 # What novelty exploration measures: nothing, the error of a random network distillation, an ensemble's disagreement
 NOVELTY_SOURCES = (None, "rnd", "disagreement")
 
@@ -40,11 +42,21 @@ def check_observation_space(observation_space: spaces.Space) -> None:
         check_box_observation_space(observation_space)
 
 
-def _box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
-    """Centre and half-width of each observation coordinate; (0, 1) where a bound is infinite."""
+def bounded_coordinates(observation_space: spaces.Box) -> np.ndarray:
+    """Whether each coordinate of the flat observation has finite bounds, ``low < high``, shape (obs_dim,)."""
     low = np.asarray(observation_space.low, dtype=np.float64).ravel()
     high = np.asarray(observation_space.high, dtype=np.float64).ravel()
-    finite = np.isfinite(low) & np.isfinite(high) & (high > low)
+    return np.isfinite(low) & np.isfinite(high) & (high > low)
+
+
+def _box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Centre and half-width of each observation coordinate; (0, 1) where a bound is infinite, until
+    ``RFPGPolicy.standardize_unbounded`` sets them from the observations' statistics.
+    """
+    low = np.asarray(observation_space.low, dtype=np.float64).ravel()
+    high = np.asarray(observation_space.high, dtype=np.float64).ravel()
+    finite = bounded_coordinates(observation_space)
     # Only the finite coordinates enter the arithmetic: inf - inf would warn
     centre, half_width = np.zeros_like(low), np.ones_like(low)
     centre[finite] = (low[finite] + high[finite]) / 2.0
@@ -71,7 +83,9 @@ class BoxNormalizeExtractor(BaseFeaturesExtractor):
         self.register_buffer("half_width", th.as_tensor(half_width))
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
-        return (th.flatten(observations, start_dim=1) - self.centre) / self.half_width
+        # A bounded coordinate lies in [-1, 1]; a standardised one is clipped as VecNormalize clips
+        normalized = (th.flatten(observations, start_dim=1) - self.centre) / self.half_width
+        return normalized.clamp(-CLIP_STANDARDIZED, CLIP_STANDARDIZED)
 
 
 class FourierFeaturesExtractor(BaseFeaturesExtractor):
@@ -95,8 +109,7 @@ class FourierFeaturesExtractor(BaseFeaturesExtractor):
         obs_dim = int(np.prod(observation_space.shape))
         super().__init__(observation_space, obs_dim * (1 + 2 * n_frequencies))
         self.normalize = BoxNormalizeExtractor(observation_space)
-        low, high = (np.asarray(bound, dtype=np.float64).ravel() for bound in (observation_space.low, observation_space.high))
-        bounded = th.as_tensor(np.isfinite(low) & np.isfinite(high), dtype=th.float32)
+        bounded = th.as_tensor(bounded_coordinates(observation_space), dtype=th.float32)
         octaves = np.pi * 2.0 ** th.arange(n_frequencies, dtype=th.float32)
         self.register_buffer("frequencies", bounded.unsqueeze(1) * octaves)  # (obs_dim, n_frequencies)
 
@@ -505,16 +518,19 @@ class RFPGPolicy(BasePolicy):
         with the keys ``pi`` (action network A), ``vf`` (value network G) and ``pn`` (prediction network P)
     :param activation_fn: Activation function
     :param features_extractor_class: Features extractor of every network; the default, ``FourierFeaturesExtractor``,
-        maps the observation to [-1, 1] with the space's bounds and adds its sines and cosines at 4 octaves, with which
-        G draws sharper value edges (docs/algorithm.md, "Defaults"); ``BoxNormalizeExtractor`` is the mapping alone
-    :param features_extractor_kwargs: Keyword arguments to pass to the features extractor
+        maps each coordinate with finite bounds to [-1, 1] and adds its sines and cosines at 4 octaves, with which
+        G draws sharper value edges (docs/algorithm.md, "Defaults"); ``BoxNormalizeExtractor`` is the mapping alone.
+        A coordinate whose bounds are infinite is standardised instead (``standardize_unbounded``) and gets no sines
+    :param features_extractor_kwargs: Keyword arguments to pass to the features extractor; under ``observation_bounds``
+        (``VecNormalize``) the default is ``n_frequencies=0``: the octaves of the clip range draw no edge of the task
     :param normalize_images: Whether to normalize images or not, dividing by 255.0 (True by default)
     :param optimizer_class: The optimizer to use, ``th.optim.Adam`` by default
     :param optimizer_kwargs: Additional keyword arguments, excluding the learning rate, to pass to the optimizer
         (by default ``fused=True`` for Adam)
     :param n_values: Number of value heads in G; the value target takes their minimum
     :param observation_bounds: ``(low, high)`` of the observations the networks see, when they differ from the
-        observation space's bounds (RFPG sets it to ``(-clip_obs, clip_obs)`` under ``VecNormalize``)
+        observation space's bounds (RFPG sets it to ``(-clip_obs, clip_obs)`` under ``VecNormalize``, whose
+        observations are standardised already)
     :param novelty: also build the networks of novelty exploration (RFPG sets it where ``novelty_coef > 0``, from its
         ``novelty_source``): the novelty network, ``NoveltyNet`` for ``"rnd"`` or ``DisagreementNet`` for
         ``"disagreement"``, and the novelty value U(s) with its target, value networks of their own; None: none
@@ -596,6 +612,10 @@ class RFPGPolicy(BasePolicy):
         if observation_bounds is not None:
             low, high = observation_bounds
             self.network_observation_space = spaces.Box(low, high, shape=flat_space.shape, dtype=np.float32)
+            if features_extractor_class is FourierFeaturesExtractor:
+                self.features_extractor_kwargs = {"n_frequencies": 0, **self.features_extractor_kwargs}
+        # The coordinates with an infinite bound: the networks see them standardised (standardize_unbounded)
+        self.unbounded = th.as_tensor(~bounded_coordinates(self.network_observation_space))
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
@@ -697,6 +717,44 @@ class RFPGPolicy(BasePolicy):
             observation = self.goal_layout.flatten(observation)
         actor = self.actor_target if deterministic and self.predict_with_target else self.actor
         return actor(observation)
+
+    def describe_observations(self) -> str:
+        """One line that says how the networks see the observation: the rule that each coordinate got."""
+        n_unbounded = int(self.unbounded.sum())
+        n_bounded = len(self.unbounded) - n_unbounded
+        n_frequencies = self.features_extractor_kwargs.get("n_frequencies", 4)
+        fourier = self.features_extractor_class is FourierFeaturesExtractor and n_frequencies > 0
+        if self.observation_bounds is not None:
+            parts = [f"{n_bounded} coordinates standardised by VecNormalize, clipped to {self.observation_bounds}"]
+        else:
+            parts = [f"{n_bounded} coordinates with finite bounds mapped to [-1, 1]"] if n_bounded else []
+        if fourier and n_bounded:
+            parts[-1] += f" with Fourier features ({n_frequencies} octaves)"
+        if n_unbounded:
+            parts.append(f"{n_unbounded} with an infinite bound standardised by the running statistics of the observations")
+        return "observations: " + "; ".join(parts)
+
+    @th.no_grad()
+    def standardize_unbounded(self, mean: np.ndarray, std: np.ndarray) -> None:
+        """
+        Map each coordinate with an infinite bound to (s - mean) / std in every network's input, and measure its change
+        in P's eq. 7 in units of std: the statistics of the observations seen so far (RFPG keeps them, as
+        ``VecNormalize`` does), where a bounded coordinate uses its bounds. No-op without such coordinates.
+
+        :param mean: the mean of each coordinate of the flat observation, shape (obs_dim,)
+        :param std: their standard deviation, shape (obs_dim,); only the unbounded coordinates' entries are used
+        """
+        mask = self.unbounded.to(self.device)
+        if not mask.any():
+            return
+        centre = th.as_tensor(mean, dtype=th.float32, device=self.device)[mask]
+        scale = th.as_tensor(std, dtype=th.float32, device=self.device)[mask]
+        for module in self.modules():
+            if isinstance(module, BoxNormalizeExtractor):
+                module.centre[mask] = centre
+                module.half_width[mask] = scale
+            elif isinstance(module, ObservationChangeModel):
+                module.half_width[mask] = scale
 
     def set_training_mode(self, mode: bool) -> None:
         # SB3 sets the mode at every env step and every update; walking the modules of a network that is already in

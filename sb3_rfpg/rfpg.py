@@ -12,6 +12,7 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, polyak_update
 from stable_baselines3.common.vec_env import VecEnv
@@ -412,6 +413,7 @@ class RFPG(OffPolicyAlgorithm):
         self.novelty_source = novelty_source
         # Running mean of the batches' novelty, which u(s') is relative to (0: no batch yet)
         self._novelty_scale = 0.0
+        self.observation_statistics: RunningMeanStd | None = None
         # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
         self._outcome_known = False
         # The random action each env holds, and for how many more steps
@@ -466,6 +468,13 @@ class RFPG(OffPolicyAlgorithm):
         super()._setup_model()
         self.policy_kwargs = policy_kwargs
         self._create_aliases()
+        # The statistics of the observations, from which the networks standardise the coordinates with an infinite bound
+        # (a loaded model keeps its own)
+        unbounded = self.policy.unbounded.numpy()
+        if self.observation_statistics is None and unbounded.any():
+            self.observation_statistics = RunningMeanStd(shape=unbounded.shape)
+        if self.verbose >= 1:
+            print(f"RFPG: {self.policy.describe_observations()}")
         self.exploration_schedule = FloatSchedule(self.exploration_rate)
         self.current_exploration_rate = self._exploration_rate()
 
@@ -499,6 +508,10 @@ class RFPG(OffPolicyAlgorithm):
         infos: list[dict[str, Any]],
     ) -> None:
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+        if self.observation_statistics is not None:
+            layout = self.policy.goal_layout
+            flat = layout.flatten(new_obs) if layout is not None else np.asarray(new_obs).reshape(len(dones), -1)
+            self.observation_statistics.update(flat)
         if not self._outcome_known:
             self._outcome_known = bool((read_state_quantities(infos) != 0).any())
             # Relabelled goals make targets of every complete episode
@@ -528,6 +541,14 @@ class RFPG(OffPolicyAlgorithm):
             buffer_action = np.where(explore[:, None], self.policy.scale_action(self._repeated_action), buffer_action)
             self._repeats_left[explore] -= 1
         return action, buffer_action
+
+    def _standardize_unbounded(self) -> None:
+        """The networks' standardisation of the unbounded coordinates, from the statistics of the observations so far."""
+        assert self.observation_statistics is not None
+        mean, var = self.observation_statistics.mean, self.observation_statistics.var
+        if self.policy.goal_layout is not None:
+            mean, var = self.policy.goal_layout.pool_goals(mean, var)
+        self.policy.standardize_unbounded(mean, np.sqrt(var + 1e-8))
 
     def _fit_delta_scale(self, n_transitions: int = 10_000) -> None:
         """P's ``delta_scale``: each coordinate's standard deviation of s' - s over up to ``n_transitions`` stored ones."""
@@ -770,6 +791,8 @@ class RFPG(OffPolicyAlgorithm):
         self.policy.set_training_mode(True)
         self._update_learning_rate([network.optimizer for network in self.policy.trained_networks])
 
+        if self.observation_statistics is not None:
+            self._standardize_unbounded()
         prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
         novelty_losses, novelty_value_losses = [], []
         if self._n_updates == 0 and self.predictor.delta_scale is not None:
