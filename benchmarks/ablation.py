@@ -115,9 +115,9 @@ def separate_special_loss_rfpg():
     """RFPG whose value loss averages the special states apart from the general states and adds both means."""
     from torch.nn import functional as F
 
-    from sb3_rfpg import RFPG
+    from benchmarks.readings import AblatedRFPG
 
-    class SeparateSpecialLossRFPG(RFPG):
+    class SeparateSpecialLossRFPG(AblatedRFPG):
         def _sample_batch(self, batch_size):
             self._n_general = batch_size
             return super()._sample_batch(batch_size)
@@ -136,10 +136,10 @@ def sampled_target_rfpg():
     """RFPG whose value target is TD(0) on the sampled s', gamma * G-target(s'), a special s' its own w (horizon=1)."""
     import torch as th
 
-    from sb3_rfpg import RFPG
+    from benchmarks.readings import AblatedRFPG
     from sb3_rfpg.rfpg import outcome_bounded, special_states
 
-    class SampledTargetRFPG(RFPG):
+    class SampledTargetRFPG(AblatedRFPG):
         def _value_targets(self, batch, residuals=None):
             sampled = batch.sampled
             next_values = self.value_net_target(sampled.next_observations).min(dim=1, keepdim=True).values
@@ -155,9 +155,9 @@ def best_target_rfpg():
     """RFPG whose value target is the larger of the imagined one and gamma * G-target(P(s, a)) at the best sampled a."""
     import torch as th
 
-    from sb3_rfpg import RFPG
+    from benchmarks.readings import AblatedRFPG
 
-    class BestTargetRFPG(RFPG):
+    class BestTargetRFPG(AblatedRFPG):
         def _imagined_targets(self, observations, residuals=None):
             targets = super()._imagined_targets(observations, residuals)
             _, sampled_values = self._best_sampled_actions(observations, self.value_net_target)
@@ -171,11 +171,11 @@ def oracle_w_rfpg(env_id: str):
     import gymnasium as gym
     import torch as th
 
-    from sb3_rfpg import RFPG
+    from benchmarks.readings import AblatedRFPG
 
     lake = gym.make(env_id).unwrapped
 
-    class OracleWRFPG(RFPG):
+    class OracleWRFPG(AblatedRFPG):
         def _setup_model(self) -> None:
             super()._setup_model()
             predictor = self.predictor
@@ -213,7 +213,7 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
     from stable_baselines3.common.callbacks import BaseCallback
 
     import sb3_rfpg_envs  # noqa: F401
-    from sb3_rfpg import RFPG
+    from benchmarks.readings import AblatedRFPG
 
     th.set_num_threads(1)
     curve: list[tuple[int, float]] = []
@@ -233,7 +233,7 @@ def run(variant: str, seed: int, env_id: str, steps: int, eval_freq: int, eval_e
     elif variant == "oracle_w":
         algorithm = oracle_w_rfpg(env_id)
     else:
-        algorithm = RFPG
+        algorithm = AblatedRFPG
     model = algorithm("MlpPolicy", gym.make(env_id, start="random"), seed=seed, **variant_kwargs(variant))
     start = time.perf_counter()
     model.learn(steps, callback=Evaluate())

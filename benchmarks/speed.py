@@ -38,8 +38,10 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 from benchmarks.ablation import variant_kwargs
+from benchmarks.readings import AblatedRFPG
 from benchmarks.suite.registry import GOAL_LAKES
 from sb3_rfpg import RFPG
+from sb3_rfpg.novelty import NoveltyRFPG
 from sb3_rfpg.policies import BoxNormalizeExtractor
 
 NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))}
@@ -62,17 +64,17 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
         {**GOAL_ENV, "train_freq": 1, "horizon": 1, "policy_kwargs": {"features_extractor_kwargs": {"n_frequencies": 0}}},
     ),
     # Novelty exploration: the novelty network and the novelty value U, trained at every gradient step
-    "RFPG (novelty_coef=1)": (RFPG, {"novelty_coef": 1.0}),
+    "RFPG (novelty_coef=1)": (NoveltyRFPG, {"novelty_coef": 1.0}),
     # ... with an ensemble of five prediction networks as the novelty network
-    "RFPG (novelty_coef=1, disagreement)": (RFPG, {"novelty_coef": 1.0, "novelty_source": "disagreement"}),
+    "RFPG (novelty_coef=1, disagreement)": (NoveltyRFPG, {"novelty_coef": 1.0, "novelty_source": "disagreement"}),
     # Version 0.7's defaults: one gradient step per env step
     "RFPG 0.7 (train_freq=1)": (RFPG, {"train_freq": 1}),
     # The defaults that 0.6 added, each left out: the residual noise, the outcome bound, the Fourier features
-    "RFPG (residual_noise=False)": (RFPG, {"residual_noise": False}),
-    "RFPG (outcome_bound=False)": (RFPG, {"outcome_bound": False}),
+    "RFPG (residual_noise=False)": (AblatedRFPG, {"residual_noise": False}),
+    "RFPG (outcome_bound=False)": (AblatedRFPG, {"outcome_bound": False}),
     "RFPG (BoxNormalizeExtractor)": (RFPG, {"policy_kwargs": {"features_extractor_class": BoxNormalizeExtractor}}),
     # Versions 0.4 and 0.5 had the same defaults (ablation.py's v0.4 row)
-    "RFPG 0.5": (RFPG, variant_kwargs("v0.4")),
+    "RFPG 0.5": (AblatedRFPG, variant_kwargs("v0.4")),
     # RFPG's defaults, one by one: the imagined horizon, the target replay, the actor and the targets updated at every
     # step, and the for-loop Adam
     **{f"RFPG (horizon={horizon})": (RFPG, {"horizon": horizon}) for horizon in (1, 3, 5, 10)},
@@ -81,11 +83,11 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG (actor_horizon=5)": (RFPG, {"actor_horizon": 5}),
     # The policy-improvement term: off (as in 0.3), and over the whole batch instead of its first 64 states
     "RFPG (n_action_samples=0)": (RFPG, {"n_action_samples": 0}),
-    "RFPG (improvement_batch_size=None)": (RFPG, {"improvement_batch_size": None}),
+    "RFPG (improvement_batch_size=None)": (AblatedRFPG, {"improvement_batch_size": None}),
     "RFPG (policy_delay=1)": (RFPG, {"policy_delay": 1}),
     "RFPG (unfused Adam)": (RFPG, {"policy_kwargs": {"optimizer_kwargs": {}}}),
     # Version 0.2's defaults: one-step targets, no target replay, plain epsilon-greedy, no improvement term
-    "RFPG 0.2": (RFPG, variant_kwargs("v0.2")),
+    "RFPG 0.2": (AblatedRFPG, variant_kwargs("v0.2")),
     "DDPG": (DDPG, NOISE),
     # What the fused Adam, RFPG's default, would do for DDPG: not stock, shown for a fair reading of the ratio
     "DDPG (fused Adam)": (DDPG, {**NOISE, "policy_kwargs": {"optimizer_kwargs": {"fused": True}}}),

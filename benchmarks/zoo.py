@@ -15,6 +15,7 @@ from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER, 
 from rl_zoo3.utils import ALGOS
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
+from benchmarks.readings import AblatedRFPG
 from sb3_rfpg import RFPG
 
 try:
@@ -65,11 +66,15 @@ def sample_rfpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
 
 
 def register_rfpg() -> None:
-    """Add RFPG to the zoo's ``ALGOS``, ``HYPERPARAMS_SAMPLER`` and ``HYPERPARAMS_CONVERTER`` (idempotent)."""
-    ALGOS["rfpg"] = RFPG
-    HYPERPARAMS_SAMPLER["rfpg"] = sample_rfpg_params
-    # Converts a stored trial's parameters back to keyword arguments (``--trial-id``)
-    HYPERPARAMS_CONVERTER["rfpg"] = convert_offpolicy_params
+    """
+    Add RFPG to the zoo's ``ALGOS``, ``HYPERPARAMS_SAMPLER`` and ``HYPERPARAMS_CONVERTER`` (idempotent), and
+    ``rfpg_ablation``: RFPG whose fixed readings of the paper are keyword arguments (``benchmarks.readings``).
+    """
+    for name, algorithm in (("rfpg", RFPG), ("rfpg_ablation", AblatedRFPG)):
+        ALGOS[name] = algorithm
+        HYPERPARAMS_SAMPLER[name] = sample_rfpg_params
+        # Converts a stored trial's parameters back to keyword arguments (``--trial-id``)
+        HYPERPARAMS_CONVERTER[name] = convert_offpolicy_params
 
 
 def run_with_argv(entry_point: Callable[[], Any], argv: Sequence[str] | None) -> None:

@@ -2,6 +2,7 @@ import os
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer
+from sb3_rfpg.novelty import NoveltyRFPG
 from sb3_rfpg.policies import RFPGPolicy
 from sb3_rfpg.rfpg import RFPG, paper_hyperparams
 from sb3_rfpg.wrappers import GoalStateQuantityWrapper, StateQuantityWrapper
@@ -15,6 +16,7 @@ __all__ = [
     "RFPG",
     "GoalStateQuantityReplayBuffer",
     "GoalStateQuantityWrapper",
+    "NoveltyRFPG",
     "RFPGPolicy",
     "StateQuantityReplayBuffer",
     "StateQuantitySamples",

@@ -1,5 +1,5 @@
 import itertools
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
@@ -17,8 +17,6 @@ from sb3_rfpg.goals import GOAL_KEYS, GoalLayout, is_goal_space
 NET_ARCH_KEYS = ("pi", "vf", "pn")
 # Where the networks clip a standardised coordinate, in standard deviations (VecNormalize's clip_obs)
 CLIP_STANDARDIZED = 10.0
-# What novelty exploration measures: nothing, the error of a random network distillation, an ensemble's disagreement
-NOVELTY_SOURCES = (None, "rnd", "disagreement")
 
 
 def check_box_observation_space(observation_space: spaces.Space) -> None:
@@ -398,112 +396,6 @@ class PredictionNet(ObservationChangeModel):
         return self.next_observation(obs, predicted_delta, noise), th.sigmoid(special_logit)
 
 
-class NoveltyNet(BaseModel):
-    """
-    Novelty of a state by random network distillation (RND, Burda et al. 2019): a randomly initialised network f(s)
-    that stays fixed, and a predictor f̂(s) trained to match it on the states the agent has visited. The error
-    ||f̂(s) - f(s)||^2 is large on states unlike those seen, whatever the dynamics: it needs no reward and no target.
-
-    :param observation_space: Observation space
-    :param action_space: Action space (unused, kept for ``BaseModel``)
-    :param net_arch: hidden layer sizes of f and f̂
-    :param features_extractor: features extractor of f and f̂
-    :param features_dim: number of features
-    :param activation_fn: activation function
-    :param normalize_images: whether to normalize images (unused for Box observations)
-    :param n_outputs: size of f's output
-    """
-
-    features_extractor: BaseFeaturesExtractor
-
-    def __init__(
-        self,
-        observation_space: spaces.Space,
-        action_space: spaces.Box,
-        net_arch: list[int],
-        features_extractor: BaseFeaturesExtractor,
-        features_dim: int,
-        activation_fn: type[nn.Module] = nn.ReLU,
-        normalize_images: bool = True,
-        n_outputs: int = 32,
-    ):
-        super().__init__(
-            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
-        )
-        self.random_net = nn.Sequential(*create_mlp(features_dim, n_outputs, net_arch, activation_fn))
-        self.random_net.requires_grad_(False)
-        self.distilled_net = nn.Sequential(*create_mlp(features_dim, n_outputs, net_arch, activation_fn))
-
-    def forward(self, obs: th.Tensor) -> th.Tensor:
-        """:return: the distillation error ||f̂(s) - f(s)||^2 / n_outputs of each state, shape (batch, 1)"""
-        features = self.extract_features(obs, self.features_extractor)
-        return (self.distilled_net(features) - self.random_net(features)).pow(2).mean(dim=1, keepdim=True)
-
-
-class DisagreementNet(ObservationChangeModel):
-    """
-    Novelty of a transition by the disagreement of an ensemble of prediction networks (Pathak et al. 2019; Plan2Explore,
-    Sekar et al. 2020): ``n_members`` models of s' - s given (s, a), each as P's ``delta_net`` (the change of the
-    observation over the space's half-widths), initialised apart and trained on the same transitions. Where the
-    transitions have been seen they agree; where they have not, each extrapolates its own way. The variance of
-    their predictions needs no reward and no target, and it stays low where the env itself is noisy but well known,
-    where a model's error would not.
-
-    :param observation_space: Observation space (a Box)
-    :param action_space: Action space
-    :param net_arch: hidden layer sizes of each member
-    :param features_extractor: features extractor for the observation
-    :param features_dim: number of features
-    :param activation_fn: activation function
-    :param normalize_images: whether to normalize images (unused for Box observations)
-    :param n_members: number of prediction networks in the ensemble
-    :param predicted_mask: as ``PredictionNet``'s: 0.0 for each coordinate that no step changes (None: none)
-    """
-
-    def __init__(
-        self,
-        observation_space: spaces.Box,
-        action_space: spaces.Box,
-        net_arch: list[int],
-        features_extractor: BaseFeaturesExtractor,
-        features_dim: int,
-        activation_fn: type[nn.Module] = nn.ReLU,
-        normalize_images: bool = True,
-        n_members: int = 5,
-        predicted_mask: np.ndarray | None = None,
-    ):
-        if n_members < 2:
-            raise ValueError(f"An ensemble needs at least 2 members to disagree, got n_members={n_members}")
-        super().__init__(observation_space, action_space, features_extractor, normalize_images, predicted_mask)
-        self.n_members = n_members
-        layers: list[nn.Module] = []
-        sizes = [features_dim + get_action_dim(action_space), *net_arch]
-        for in_features, out_features in itertools.pairwise(sizes):
-            layers += [EnsembleLinear(n_members, in_features, out_features), activation_fn()]
-        layers.append(EnsembleLinear(n_members, sizes[-1], self.obs_dim))
-        self.delta_nets = nn.Sequential(*layers)
-
-    def predict_deltas(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """:return: each member's predicted (s' - s) / half_width, shape (n_members, batch, obs_dim)"""
-        inputs = self._inputs(obs, actions)
-        return self.delta_nets(inputs.unsqueeze(0).expand(self.n_members, -1, -1)) * self.predicted_mask
-
-    def loss(self, obs: th.Tensor, actions: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """
-        :return: the members' mean squared error on the observed change (eq. 7 for each of them, in P's units), and
-            the disagreement on each transition (detached), shape (batch, 1)
-        """
-        deltas = self.predict_deltas(obs, actions)
-        target = self.delta_target(obs, next_obs)
-        disagreement = deltas.detach().var(dim=0).mean(dim=1, keepdim=True)
-        return F.mse_loss(deltas, target.unsqueeze(0).expand_as(deltas)), disagreement
-
-    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """:return: the disagreement of the members on each (s, a), the variance of their predictions averaged over the
-        coordinates, shape (batch, 1)"""
-        return self.predict_deltas(obs, actions).var(dim=0).mean(dim=1, keepdim=True)
-
-
 class RFPGPolicy(BasePolicy):
     """
     Policy class of RFPG: the action network A and its target, the state-value network G and its target,
@@ -531,9 +423,6 @@ class RFPGPolicy(BasePolicy):
     :param observation_bounds: ``(low, high)`` of the observations the networks see, when they differ from the
         observation space's bounds (RFPG sets it to ``(-clip_obs, clip_obs)`` under ``VecNormalize``, whose
         observations are standardised already)
-    :param novelty: also build the networks of novelty exploration (RFPG sets it where ``novelty_coef > 0``, from its
-        ``novelty_source``): the novelty network, ``NoveltyNet`` for ``"rnd"`` or ``DisagreementNet`` for
-        ``"disagreement"``, and the novelty value U(s) with its target, value networks of their own; None: none
     :param predict_with_target: deterministic actions (``predict(obs, deterministic=True)``) come from A-target, the
         Polyak average of A, instead of A (RFPG sets it from its ``predict_with_target``); the others, with which RFPG
         trains, from A
@@ -547,9 +436,6 @@ class RFPGPolicy(BasePolicy):
     value_net: ValueNet
     value_net_target: ValueNet
     predictor: PredictionNet
-    novelty_net: NoveltyNet | DisagreementNet | None
-    novelty_value: ValueNet | None
-    novelty_value_target: ValueNet | None
 
     def __init__(
         self,
@@ -565,13 +451,10 @@ class RFPGPolicy(BasePolicy):
         optimizer_kwargs: dict[str, Any] | None = None,
         n_values: int = 2,
         observation_bounds: tuple[float, float] | None = None,
-        novelty: str | None = None,
         predict_with_target: bool = False,
         standardize_deltas: bool = False,
     ):
         check_observation_space(observation_space)
-        if novelty not in NOVELTY_SOURCES:
-            raise ValueError(f"novelty must be one of {NOVELTY_SOURCES}, got {novelty!r}")
         if optimizer_kwargs is None:
             optimizer_kwargs = {}
             # The fused Adam kernel steps all of a network's parameters at once: with small networks the optimizer
@@ -601,7 +484,6 @@ class RFPGPolicy(BasePolicy):
         self.activation_fn = activation_fn
         self.n_values = n_values
         self.observation_bounds = observation_bounds
-        self.novelty = novelty
         self.predict_with_target = predict_with_target
         self.standardize_deltas = standardize_deltas
         # The flat vector that the networks see, from a goal env's Dict
@@ -615,10 +497,22 @@ class RFPGPolicy(BasePolicy):
             if features_extractor_class is FourierFeaturesExtractor:
                 self.features_extractor_kwargs = {"n_frequencies": 0, **self.features_extractor_kwargs}
         # The coordinates with an infinite bound: the networks see them standardised (standardize_unbounded)
-        self.unbounded = th.as_tensor(~bounded_coordinates(self.network_observation_space))
+        self.unbounded = th.as_tensor(~bounded_coordinates(cast(spaces.Box, self.network_observation_space)))
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
+        self._build_networks()
+        for network in self.trained_networks:
+            network.optimizer = self.optimizer_class(
+                network.parameters(),
+                lr=lr_schedule(1),  # type: ignore[call-arg]
+                **self.optimizer_kwargs,
+            )
+        # Target networks are always in eval mode
+        for network in self.target_networks:
+            network.set_training_mode(False)
+
+    def _build_networks(self) -> None:
         # Algorithm 1 line 1: initialise A, P and G with random weights
         self.actor = self.make_actor()
         self.value_net = self.make_value_net()
@@ -629,35 +523,15 @@ class RFPGPolicy(BasePolicy):
         self.value_net_target = self.make_value_net()
         self.value_net_target.load_state_dict(self.value_net.state_dict())
 
-        self.novelty_net = self.novelty_value = self.novelty_value_target = None
-        if self.novelty == "rnd":
-            self.novelty_net = NoveltyNet(**self._net_kwargs("vf")).to(self.device)
-        elif self.novelty == "disagreement":
-            self.novelty_net = DisagreementNet(**self._net_kwargs("pn"), predicted_mask=self._predicted_mask()).to(self.device)
-        if self.novelty is not None:
-            self.novelty_value = ValueNet(**self._net_kwargs("vf"), n_values=1).to(self.device)
-            self.novelty_value_target = ValueNet(**self._net_kwargs("vf"), n_values=1).to(self.device)
-            self.novelty_value_target.load_state_dict(self.novelty_value.state_dict())
-
-        for network in self.trained_networks:
-            network.optimizer = self.optimizer_class(
-                network.parameters(),
-                lr=lr_schedule(1),  # type: ignore[call-arg]
-                **self.optimizer_kwargs,
-            )
-        # Target networks are always in eval mode
-        self.actor_target.set_training_mode(False)
-        self.value_net_target.set_training_mode(False)
-        if self.novelty_value_target is not None:
-            self.novelty_value_target.set_training_mode(False)
-
     @property
     def trained_networks(self) -> list[BaseModel]:
-        """The networks with an optimizer of their own: A, G and P, and the novelty networks where they are built."""
-        networks: list[BaseModel] = [self.actor, self.value_net, self.predictor]
-        if self.novelty_net is not None and self.novelty_value is not None:
-            networks += [self.novelty_net, self.novelty_value]
-        return networks
+        """The networks with an optimizer of their own: A, G and P."""
+        return [self.actor, self.value_net, self.predictor]
+
+    @property
+    def target_networks(self) -> list[BaseModel]:
+        """The Polyak averages of trained networks: A-target and G-target."""
+        return [self.actor_target, self.value_net_target]
 
     def _net_kwargs(self, key: str) -> dict[str, Any]:
         features_extractor = self.features_extractor_class(self.network_observation_space, **self.features_extractor_kwargs)
@@ -694,7 +568,6 @@ class RFPGPolicy(BasePolicy):
                 activation_fn=self.activation_fn,
                 n_values=self.n_values,
                 observation_bounds=self.observation_bounds,
-                novelty=self.novelty,
                 predict_with_target=self.predict_with_target,
                 standardize_deltas=self.standardize_deltas,
                 lr_schedule=self._dummy_schedule,  # not needed for loading the policy alone

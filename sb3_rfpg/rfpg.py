@@ -20,17 +20,7 @@ from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer, is_goal_space
-from sb3_rfpg.policies import (
-    Actor,
-    DisagreementNet,
-    MlpPolicy,
-    MultiInputPolicy,
-    NoveltyNet,
-    PredictionNet,
-    RFPGPolicy,
-    ValueNet,
-    check_observation_space,
-)
+from sb3_rfpg.policies import Actor, MlpPolicy, MultiInputPolicy, PredictionNet, RFPGPolicy, ValueNet, check_observation_space
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
 
@@ -106,9 +96,9 @@ def paper_hyperparams() -> dict[str, Any]:
     """
     RFPG's keyword arguments for Algorithm 1 as the paper writes it, a new dict: ``RFPG("MlpPolicy", env,
     **paper_hyperparams())``. One-step value targets (eq. 5 with H = 1), gamma 0.9 (§4.1), one value network whose
-    input is the observation alone, plain epsilon-greedy exploration from the first step, every network updated at
-    every env step, eq. 4 alone as the actor loss; none of the additions that the defaults make
-    (docs/algorithm.md, "Defaults", compares the two).
+    input is the observation alone, plain epsilon-greedy exploration, every network updated at every env step, eq. 4
+    alone as the actor loss (docs/algorithm.md, "Defaults", compares the two). RFPG's fixed readings of the paper (the
+    class docstring) stay; ``benchmarks/ablation.py``'s ``paper`` arm switches them off too.
     """
     return dict(
         gamma=0.9,
@@ -119,9 +109,6 @@ def paper_hyperparams() -> dict[str, Any]:
         n_action_samples=0,
         random_action_repeat=1,
         target_policy_noise=0.0,
-        outcome_bound=False,
-        residual_noise=False,
-        explore_until_outcome=False,
         policy_kwargs=dict(n_values=1, features_extractor_kwargs=dict(n_frequencies=0)),
     )
 
@@ -185,6 +172,15 @@ class RFPG(OffPolicyAlgorithm):
     ``docs/algorithm.md`` maps every equation and line of Algorithm 1 to this file and states each reading
     of the paper, with the measurements behind it.
 
+    RFPG always makes these readings of the paper, each measured against its alternative in docs/algorithm.md:
+    value targets are raised to what the stored episode got from the state (``outcome_bound``: optimality tightening,
+    He et al. 2017), P's predicted next states carry a residual of the batch drawn as a sample of the env's noise
+    (``residual_noise``: G at P's mean next state overrates a state beside a hole that a slip falls into), every action
+    is random until the first state with w != 0 is stored (``explore_until_outcome``: before that G has nothing to
+    rate), the policy-improvement term samples actions for the batch's first 64 states (``improvement_batch_size``),
+    and on a goal task an imagined state's w is read from the achieved goal that P predicts (``imagined_goal_w``).
+    They are class attributes, which ``benchmarks/ablation.py`` switches off in a subclass to measure them.
+
     :param policy: The policy model to use (MlpPolicy)
     :param env: The environment to learn from (if registered in Gym, can be str). It must report
         ``info["state_quantity"]`` on every step.
@@ -216,9 +212,6 @@ class RFPG(OffPolicyAlgorithm):
         policy-improvement term of the actor loss: where G is flat and eq. 4 has
         no gradient, the term still pulls A(s) towards the best of them when it beats A(s). 0 disables the term: the
         actor loss is eq. 4 alone
-    :param improvement_coef: weight of the policy-improvement term
-    :param improvement_batch_size: number of the batch's states that the policy-improvement term samples actions
-        for (the first ones: the batch is drawn at random), which bounds its cost; None uses the whole batch
     :param policy_delay: the action network and both targets are updated once every ``policy_delay`` gradient
         steps, P and G at every step (TD3's delayed policy updates); 1 updates all at every step, as Algorithm 1
         does. The default 2 learns as well (docs/algorithm.md) and takes a fifth less time per gradient step
@@ -237,36 +230,6 @@ class RFPG(OffPolicyAlgorithm):
     :param target_batch_size: number of transitions into a target state (w = +1), drawn from all that the buffer
         holds, added to each batch's special states: the value loss (eq. 6) and P's Ŵ then see the rarest states
         at every step, not only in the few batches that happen to hold one; 0 disables it
-    :param outcome_bound: raise each value target to at least what the stored episode got from the state,
-        gamma^k * w(s_k) where s_k is the special state that ended it (optimality tightening, He et al. 2017;
-        self-imitation, Oh et al. 2018): a target's value reaches every state of a stored path to it at once
-        (docs/algorithm.md, "Value targets")
-    :param residual_noise: add to each next state that P predicts, in the imagined value targets and in eq. 4's
-        G(P(s, A(s))), the residual s' - P(s, a) of a random transition of the batch: P predicts the mean next
-        state, and G at the mean next state overrates a state beside a hole that a slip falls into (Jensen's gap);
-        a residual drawn from the batch is a sample of the env's own noise (a residual bootstrap), so the targets
-        average G over next states instead (docs/algorithm.md, "Value targets"). False: P's mean, as the paper reads
-    :param explore_until_outcome: act with epsilon = 1 (every action random, held as ``random_action_repeat`` says)
-        until the first state with w != 0 is stored: before that every w is 0, G has nothing to rate and eq. 4's
-        gradient only follows the networks' initialisation, which steers A to wherever that happens to peak instead
-        of exploring (a car parked in MountainCar's valley). ``exploration_rate`` applies from then on
-        (docs/algorithm.md, "Exploration")
-    :param novelty_coef: weight beta of the novelty value U in the action network's objective: A maximises
-        G(P(s, A(s))) + beta * U(P(s, A(s))) (eq. 4), and the policy-improvement term ranks its sampled actions by the
-        same sum. U(s) is the discounted novelty ahead of s (``novelty_source``), so that A goes where the states are
-        unlike those seen: exploration that keeps going where held random actions never reach a target. The weight
-        decays as targets are stored (``novelty_half_life``), and A acts from ``learning_starts`` on, not randomly
-        until the first outcome (``explore_until_outcome`` is unused). 0 disables it (docs/algorithm.md, "Exploration")
-    :param novelty_half_life: number of stored target transitions after which beta is half of ``novelty_coef``:
-        beta = novelty_coef / (1 + n_targets / novelty_half_life)
-    :param novelty_source: what the novelty of a transition (s, a, s') is: ``"rnd"``, the error of a random network
-        distillation at s' (``NoveltyNet``: states unlike those seen), or ``"disagreement"``, the variance of an
-        ensemble of prediction networks at (s, a) (``DisagreementNet``: where the model of the env is unsure).
-        Unused without novelty
-    :param imagined_goal_w: on a goal-conditioned task, read the w of each imagined state from the achieved goal that
-        P predicts (the env's ``compute_state_quantity``) and end the imagined episode where it is not 0, with that w;
-        Ŵ and G still see what it does not (a failure the goals cannot tell, a time limit). False: Ŵ and G alone, as on
-        Box tasks. Unused on Box tasks
     :param replay_buffer_class: Replay buffer class to use; it must store the state quantity: a subclass of
         ``StateQuantityReplayBuffer`` (the default for Box observations) or, for a goal-conditioned task, of
         ``GoalStateQuantityReplayBuffer`` (the default for its Dict observations, which relabels goals)
@@ -297,9 +260,13 @@ class RFPG(OffPolicyAlgorithm):
     value_net: ValueNet
     value_net_target: ValueNet
     predictor: PredictionNet
-    novelty_net: NoveltyNet | DisagreementNet | None
-    novelty_value: ValueNet | None
-    novelty_value_target: ValueNet | None
+    # The fixed readings of the paper (the class docstring): class attributes, which an ablation's subclass switches off
+    outcome_bound: bool = True
+    residual_noise: bool = True
+    explore_until_outcome: bool = True
+    imagined_goal_w: bool = True
+    improvement_batch_size: int | None = 64
+    improvement_coef: float = 1.0
 
     def __init__(
         self,
@@ -318,21 +285,12 @@ class RFPG(OffPolicyAlgorithm):
         target_policy_noise: float = 0.2,
         target_noise_clip: float = 0.5,
         n_action_samples: int = 16,
-        improvement_coef: float = 1.0,
-        improvement_batch_size: int | None = 64,
         policy_delay: int = 2,
         horizon: int = 5,
         actor_horizon: int = 1,
         predict_with_target: bool = False,
         target_batch_size: int = 16,
         random_action_repeat: int = 100,
-        outcome_bound: bool = True,
-        residual_noise: bool = True,
-        explore_until_outcome: bool = True,
-        novelty_coef: float = 0.0,
-        novelty_half_life: float = 10.0,
-        novelty_source: str = "rnd",
-        imagined_goal_w: bool = True,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -359,14 +317,6 @@ class RFPG(OffPolicyAlgorithm):
             raise ValueError(f"horizon must be a positive number of imagined steps, got {horizon}")
         if actor_horizon < 1:
             raise ValueError(f"actor_horizon must be a positive number of imagined steps, got {actor_horizon}")
-        if novelty_coef < 0:
-            raise ValueError(f"novelty_coef must be a weight >= 0 (0 disables novelty exploration), got {novelty_coef}")
-        if novelty_half_life <= 0:
-            raise ValueError(f"novelty_half_life must be a positive number of target transitions, got {novelty_half_life}")
-        if novelty_source not in ("rnd", "disagreement"):
-            raise ValueError(f"novelty_source must be 'rnd' or 'disagreement', got {novelty_source!r}")
-        if improvement_batch_size is not None and improvement_batch_size < 1:
-            raise ValueError(f"improvement_batch_size must be a number of states >= 1 or None, got {improvement_batch_size}")
         super().__init__(
             policy,
             env,
@@ -396,23 +346,12 @@ class RFPG(OffPolicyAlgorithm):
         self.target_policy_noise = target_policy_noise
         self.target_noise_clip = target_noise_clip
         self.n_action_samples = n_action_samples
-        self.improvement_coef = improvement_coef
-        self.improvement_batch_size = improvement_batch_size
         self.policy_delay = policy_delay
         self.horizon = horizon
         self.actor_horizon = actor_horizon
         self.predict_with_target = predict_with_target
         self.target_batch_size = target_batch_size
         self.random_action_repeat = random_action_repeat
-        self.outcome_bound = outcome_bound
-        self.residual_noise = residual_noise
-        self.explore_until_outcome = explore_until_outcome
-        self.imagined_goal_w = imagined_goal_w
-        self.novelty_coef = novelty_coef
-        self.novelty_half_life = novelty_half_life
-        self.novelty_source = novelty_source
-        # Running mean of the batches' novelty, which u(s') is relative to (0: no batch yet)
-        self._novelty_scale = 0.0
         self.observation_statistics: RunningMeanStd | None = None
         # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
         self._outcome_known = False
@@ -457,14 +396,9 @@ class RFPG(OffPolicyAlgorithm):
                 optimize_memory_usage=self.optimize_memory_usage,
                 **self.replay_buffer_kwargs,
             )
-        # The policy builds the novelty networks where they are used and says which actor predicts deterministic
-        # actions; the caller's policy_kwargs stay as given
+        # The policy says which actor predicts deterministic actions; the caller's policy_kwargs stay as given
         policy_kwargs = self.policy_kwargs
-        self.policy_kwargs = {
-            **policy_kwargs,
-            "novelty": self.novelty_source if self.novelty_coef > 0 else None,
-            "predict_with_target": self.predict_with_target,
-        }
+        self.policy_kwargs = {**policy_kwargs, "predict_with_target": self.predict_with_target}
         super()._setup_model()
         self.policy_kwargs = policy_kwargs
         self._create_aliases()
@@ -484,13 +418,10 @@ class RFPG(OffPolicyAlgorithm):
         self.value_net = self.policy.value_net
         self.value_net_target = self.policy.value_net_target
         self.predictor = self.policy.predictor
-        self.novelty_net = self.policy.novelty_net
-        self.novelty_value = self.policy.novelty_value
-        self.novelty_value_target = self.policy.novelty_value_target
 
     def _exploration_rate(self) -> float:
         """epsilon of Algorithm 1 line 6: the schedule's, or 1 while no w != 0 is known (``explore_until_outcome``)."""
-        if self.explore_until_outcome and not self._outcome_known and self.novelty_coef == 0:
+        if self.explore_until_outcome and not self._outcome_known:
             return 1.0
         return self.exploration_schedule(self._current_progress_remaining)
 
@@ -510,7 +441,10 @@ class RFPG(OffPolicyAlgorithm):
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
         if self.observation_statistics is not None:
             layout = self.policy.goal_layout
-            flat = layout.flatten(new_obs) if layout is not None else np.asarray(new_obs).reshape(len(dones), -1)
+            if layout is not None:
+                flat = layout.flatten(cast(dict[str, np.ndarray], new_obs))
+            else:
+                flat = np.asarray(new_obs).reshape(len(dones), -1)
             self.observation_statistics.update(flat)
         if not self._outcome_known:
             self._outcome_known = bool((read_state_quantities(infos) != 0).any())
@@ -675,57 +609,12 @@ class RFPG(OffPolicyAlgorithm):
         best_values, best_idx = values.max(dim=1, keepdim=True)
         return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values
 
-    def _novelty_weight(self) -> float:
-        """beta of the novelty value: ``novelty_coef / (1 + n_targets / novelty_half_life)``, 0 without novelty."""
-        if self.novelty_coef == 0:
-            return 0.0
-        n_targets = len(self.replay_buffer.target_indices())  # type: ignore[union-attr]
-        return self.novelty_coef / (1.0 + n_targets / self.novelty_half_life)
-
     def _action_values(self, predicted_next: th.Tensor, value_net: ValueNet) -> th.Tensor:
-        """
-        What A maximises at the predicted next states p = P(s, a): G(p) (eq. 4), plus beta * U(p) with novelty
-        exploration, shape (batch, 1).
-        """
-        values = value_net(predicted_next).min(dim=1, keepdim=True).values
-        novelty_weight = self._novelty_weight()
-        if novelty_weight > 0:
-            assert self.novelty_value is not None
-            values = values + novelty_weight * self.novelty_value(predicted_next)
-        return values
+        """What A maximises at the predicted next states p = P(s, a): G(p) (eq. 4), shape (batch, 1)."""
+        return value_net(predicted_next).min(dim=1, keepdim=True).values
 
-    def _novelty_losses(self, sampled: StateQuantitySamples) -> tuple[th.Tensor, th.Tensor]:
-        """
-        The losses of novelty exploration on the sampled transitions: the novelty network's own (the distillation of
-        its random network at s', or each ensemble member's eq. 7 on (s, a, s')), and U(s) regressed to
-        ``_novelty_value_targets`` of the novelty it measures on each transition.
-        """
-        assert self.novelty_net is not None and self.novelty_value is not None
-        if isinstance(self.novelty_net, DisagreementNet):
-            novelty_loss, novelty = self.novelty_net.loss(sampled.observations, sampled.actions, sampled.next_observations)
-        else:
-            errors = self.novelty_net(sampled.next_observations)
-            novelty_loss, novelty = errors.mean(), errors.detach()
-        with th.no_grad():
-            targets = self._novelty_value_targets(novelty, sampled.next_observations)
-        return novelty_loss, F.mse_loss(self.novelty_value(sampled.observations), targets)
-
-    def _novelty_value_targets(self, errors: th.Tensor, next_observations: th.Tensor) -> th.Tensor:
-        """
-        U's targets (1 - gamma) * u + gamma * U-target(s'), where u is the novelty of the transition (s, a, s')
-        relative to the running mean of the batches' novelty (1: as novel as the transitions learned from), shape
-        (batch, 1). Novelty does not end with the episode (as in RND): a state where episodes end is no less worth
-        visiting. Must be called under ``th.no_grad()``; updates the running mean.
-
-        :param errors: the novelty of each transition (the distillation error at s', or the disagreement at (s, a)),
-            shape (batch, 1)
-        """
-        assert self.novelty_value_target is not None
-        batch_novelty = errors.mean().item()
-        scale = self._novelty_scale
-        self._novelty_scale = batch_novelty if scale == 0 else 0.99 * scale + 0.01 * batch_novelty
-        novelty = errors / max(self._novelty_scale, 1e-12)
-        return (1 - self.gamma) * novelty + self.gamma * self.novelty_value_target(next_observations)
+    def _train_extension(self, sampled: StateQuantitySamples) -> None:
+        """A subclass's own updates on the sampled transitions, after G's and before A's; RFPG has none."""
 
     def _value_loss(self, values: th.Tensor, targets: th.Tensor) -> th.Tensor:
         """
@@ -794,7 +683,6 @@ class RFPG(OffPolicyAlgorithm):
         if self.observation_statistics is not None:
             self._standardize_unbounded()
         prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
-        novelty_losses, novelty_value_losses = [], []
         if self._n_updates == 0 and self.predictor.delta_scale is not None:
             self._fit_delta_scale()
         for _ in range(gradient_steps):
@@ -834,15 +722,8 @@ class RFPG(OffPolicyAlgorithm):
             value_loss.backward()
             self.value_net.optimizer.step()
 
-            if self.novelty_net is not None and self.novelty_value is not None:
-                # Novelty exploration: the novelty network on the transitions, the novelty value U on what it measures
-                novelty_loss, novelty_value_loss = self._novelty_losses(sampled)
-                novelty_losses.append(novelty_loss.item())
-                novelty_value_losses.append(novelty_value_loss.item())
-                for network, loss in ((self.novelty_net, novelty_loss), (self.novelty_value, novelty_value_loss)):
-                    network.optimizer.zero_grad()
-                    loss.backward()
-                    network.optimizer.step()
+            # What a subclass learns from the same transitions (novelty exploration's networks)
+            self._train_extension(sampled)
 
             # Delayed policy updates (policy_delay=1: every step, as in Algorithm 1)
             if self._n_updates % self.policy_delay == 0:
@@ -856,8 +737,6 @@ class RFPG(OffPolicyAlgorithm):
                 # Line 12: soft update of G-target and A-target
                 polyak_update(self.value_net.parameters(), self.value_net_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
-                if self.novelty_value is not None and self.novelty_value_target is not None:
-                    polyak_update(self.novelty_value.parameters(), self.novelty_value_target.parameters(), self.tau)
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/prediction_loss", np.mean(prediction_losses))
@@ -866,10 +745,6 @@ class RFPG(OffPolicyAlgorithm):
             self.logger.record("train/special_loss", np.mean(special_losses))
         if len(actor_losses) > 0:
             self.logger.record("train/actor_loss", np.mean(actor_losses))
-        if len(novelty_losses) > 0:
-            self.logger.record("train/novelty_loss", np.mean(novelty_losses))
-            self.logger.record("train/novelty_value_loss", np.mean(novelty_value_losses))
-            self.logger.record("train/novelty_weight", self._novelty_weight())
 
     def learn(
         self: SelfRFPG,
@@ -923,10 +798,7 @@ class RFPG(OffPolicyAlgorithm):
 
     def _excluded_save_params(self) -> list[str]:
         networks = ["actor", "actor_target", "value_net", "value_net_target", "predictor"]
-        return [*super()._excluded_save_params(), *networks, "novelty_net", "novelty_value", "novelty_value_target"]
+        return [*super()._excluded_save_params(), *networks]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        state_dicts = ["policy", "actor.optimizer", "value_net.optimizer", "predictor.optimizer"]
-        if self.novelty_coef > 0:
-            state_dicts += ["novelty_net.optimizer", "novelty_value.optimizer"]
-        return state_dicts, []
+        return ["policy", "actor.optimizer", "value_net.optimizer", "predictor.optimizer"], []

@@ -17,8 +17,16 @@ NETWORKS = ("actor", "actor_target", "value_net", "value_net_target", "predictor
 OPTIMIZED_NETWORKS = ("actor", "value_net", "predictor")
 
 
-def make_model(env=ENV_ID, **kwargs) -> RFPG:
-    return RFPG("MlpPolicy", env, **{**TINY, **kwargs})
+def make_model(env=ENV_ID, algorithm: type[RFPG] = RFPG, **kwargs) -> RFPG:
+    return algorithm("MlpPolicy", env, **{**TINY, **kwargs})
+
+
+def with_readings(**readings) -> type[RFPG]:
+    """RFPG with some of its fixed readings of the paper (its class attributes) switched, as an ablation does."""
+    unknown = set(readings) - {"outcome_bound", "residual_noise", "explore_until_outcome", "imagined_goal_w"}
+    unknown -= {"improvement_batch_size", "improvement_coef"}
+    assert not unknown, f"not a reading of RFPG: {unknown}"
+    return type("RFPGWithReadings", (RFPG,), readings)
 
 
 def nested_equal(a, b) -> bool:

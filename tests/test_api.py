@@ -37,6 +37,31 @@ def test_signature_forwards_parent_arguments():
             assert param.default != expected, f"{name} no longer differs from the parent: remove it from DIFFERENT_DEFAULTS"
 
 
+# RFPG's own options, beyond OffPolicyAlgorithm's and TD3's three (policy_delay, target_policy_noise, target_noise_clip):
+# each changes something measurably on a task of the suites (docs/algorithm.md, "Defaults"); the readings of the paper
+# that RFPG always makes are class attributes, not options
+RFPG_OPTIONS = {
+    "exploration_rate",
+    "random_action_repeat",
+    "n_action_samples",
+    "horizon",
+    "actor_horizon",
+    "target_batch_size",
+    "predict_with_target",
+}
+READINGS = ("outcome_bound", "residual_noise", "explore_until_outcome", "imagined_goal_w", "improvement_batch_size")
+
+
+def test_public_options():
+    parent = inspect.signature(OffPolicyAlgorithm.__init__).parameters
+    ours = set(inspect.signature(RFPG.__init__).parameters)
+    td3 = {"policy_delay", "target_policy_noise", "target_noise_clip"}
+    assert ours - set(parent) - td3 - {"_init_setup_model"} == RFPG_OPTIONS
+    assert len(RFPG_OPTIONS) <= 8
+    for name in READINGS:
+        assert name not in ours and name in vars(RFPG), name
+
+
 def test_docstring_documents_every_argument():
     for name in inspect.signature(RFPG.__init__).parameters:
         if name != "self":

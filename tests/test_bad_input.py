@@ -69,7 +69,6 @@ def test_missing_state_quantity_fails_at_first_step(make_env):
         (dict(actor_horizon=0), "actor_horizon"),
         (dict(target_batch_size=-1), "target_batch_size"),
         (dict(random_action_repeat=0), "random_action_repeat"),
-        (dict(n_action_samples=4, improvement_batch_size=0), "improvement_batch_size"),
     ],
 )
 def test_invalid_arguments(kwargs, match):

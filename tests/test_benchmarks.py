@@ -35,7 +35,8 @@ CONFIGS = sorted(path.stem for path in HYPERPARAMS.glob("*.yml"))
 GOAL_CONFIGS = [config for config in CONFIGS if config.endswith("_goals")]
 # The zoo's tuned settings for Gymnasium's tasks, where it has them (test_zoo_tuned_configs)
 ZOO_CONFIGS = ["sac_env", "tqc_env"]
-LAKE_CONFIGS = [config for config in CONFIGS if config not in (*GOAL_CONFIGS, *ZOO_CONFIGS)]
+# RFPG's defaults on every task (test_defaults_config_holds_no_tuning)
+LAKE_CONFIGS = [config for config in CONFIGS if config not in (*GOAL_CONFIGS, *ZOO_CONFIGS, "rfpg_defaults")]
 # SAC under DDPG's reward designs (the rewards_sac suite); sac_goal.yml is also the horizon suite's, on both lakes
 SAC_DESIGNS = ("sac_shaped", "sac_shaped_weak", "sac_shaped_l1", "sac_goal_w3", "sac_potential")
 ENVIRON = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
@@ -94,6 +95,20 @@ def test_hyperparams_files(config):
             assert entry["env_kwargs"].get("reward", "sparse") == reward
         else:
             assert env_id.startswith("RewardFree") and "env_kwargs" not in entry
+
+
+def test_defaults_config_holds_no_tuning():
+    # Each task's entry holds what the task fixes, the same as in its tuned config, and no setting of RFPG's
+    defaults = yaml.safe_load((HYPERPARAMS / "rfpg_defaults.yml").read_text())
+    tuned = {
+        **yaml.safe_load((HYPERPARAMS / "rfpg.yml").read_text()),
+        **yaml.safe_load((HYPERPARAMS / "rfpg_goals.yml").read_text()),
+    }
+    task_keys = ("n_timesteps", "policy", "env_kwargs", "env_wrapper")
+    assert set(defaults) <= set(tuned)
+    for env_id, entry in defaults.items():
+        assert set(entry) <= set(task_keys), env_id
+        assert entry == {key: tuned[env_id][key] for key in task_keys if key in tuned[env_id]}, env_id
 
 
 def test_zoo_tuned_configs():

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium.wrappers import RescaleAction
-from helpers import ENV_ID, make_model, read_progress_csv
+from helpers import ENV_ID, make_model, read_progress_csv, with_readings
 from stable_baselines3.common.logger import configure
 
 from sb3_rfpg import RFPG
@@ -26,9 +26,9 @@ def explore(
     env = rescaled_env()
     model = make_model(
         env,
+        with_readings(explore_until_outcome=explore_until_outcome),
         exploration_rate=exploration_rate,
         random_action_repeat=random_action_repeat,
-        explore_until_outcome=explore_until_outcome,
         learning_starts=0,
         gradient_steps=0,
         seed=0,
@@ -82,9 +82,9 @@ def test_exploration_schedule(tmp_path):
     n_steps = 1000
     model = make_model(
         env,
+        with_readings(explore_until_outcome=False),
         exploration_rate=schedule,
         random_action_repeat=1,
-        explore_until_outcome=False,
         learning_starts=0,
         gradient_steps=0,
         seed=0,
@@ -107,7 +107,7 @@ def test_exploration_schedule(tmp_path):
     assert is_random[:200].mean() > 0.75 and is_random[-200:].mean() < 0.25
 
     model.save(tmp_path / "rfpg.zip")
-    loaded = RFPG.load(tmp_path / "rfpg.zip")
+    loaded = type(model).load(tmp_path / "rfpg.zip")
     assert loaded.exploration_schedule(0.25) == pytest.approx(0.25)
 
 

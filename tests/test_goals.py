@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium.wrappers import TimeLimit
-from helpers import nested_equal
+from helpers import nested_equal, with_readings
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
@@ -187,9 +187,8 @@ def test_overwritten_episodes_are_removed_whole():
 
 def hand_set_goal_model(imagined_goal_w: bool) -> RFPG:
     """RFPG on the goal lake whose P moves the position one cell right per step and never predicts an end."""
-    model = RFPG(
-        "MultiInputPolicy", goal_env(), horizon=5, gamma=0.5, target_policy_noise=0.0, imagined_goal_w=imagined_goal_w, **TINY
-    )
+    algorithm = with_readings(imagined_goal_w=imagined_goal_w)
+    model = algorithm("MultiInputPolicy", goal_env(), horizon=5, gamma=0.5, target_policy_noise=0.0, **TINY)
     with th.no_grad():
         # Half-widths of 2 cells: 0.5 is one cell, on the observation and the achieved goal
         model.predictor.delta_net[-1].weight.zero_()

@@ -23,6 +23,7 @@ import pytest
 import sb3_rfpg_envs  # noqa: F401
 from benchmarks.random_policy import OPEN_LAKE
 from sb3_rfpg import RFPG
+from sb3_rfpg.novelty import NoveltyRFPG
 
 LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
 
@@ -162,7 +163,8 @@ def weak_valley_success(seed: int, n_steps: int, n_episodes: int = 10, **kwargs)
     :return: the deterministic policy's success, and the training episodes that reached the flag
     """
     env = gym.make("RewardFreeMountainCarContinuous-v0", power=0.001, max_episode_steps=200)
-    model = RFPG("MlpPolicy", env, seed=seed, policy_kwargs=dict(net_arch=[64, 64]), **kwargs).learn(n_steps)
+    algorithm = NoveltyRFPG if "novelty_source" in kwargs else RFPG
+    model = algorithm("MlpPolicy", env, seed=seed, policy_kwargs=dict(net_arch=[64, 64]), **kwargs).learn(n_steps)
     n_reached = len(model.replay_buffer.target_indices())
     eval_env = gym.make("RewardFreeMountainCarContinuous-v0", power=0.001, max_episode_steps=200)
     successes = 0

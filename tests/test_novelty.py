@@ -1,17 +1,21 @@
+from functools import partial
+
 import numpy as np
 import pytest
 import torch as th
-from helpers import ENV_ID, make_model
+from helpers import ENV_ID, nested_equal
+from helpers import make_model as make_rfpg
 from stable_baselines3.common.logger import configure
 
-from sb3_rfpg.policies import DisagreementNet, NoveltyNet, RFPGPolicy
+from sb3_rfpg.novelty import DisagreementNet, NoveltyNet, NoveltyPolicy, NoveltyRFPG
+
+make_model = partial(make_rfpg, algorithm=NoveltyRFPG)
 
 
-def test_without_novelty_no_novelty_networks():
-    model = make_model(seed=0)
-    assert model.novelty_net is None and model.novelty_value is None and model.novelty_value_target is None
-    assert len(model.policy.trained_networks) == 3
-    assert model._novelty_weight() == 0.0
+def test_rfpg_has_no_novelty_networks():
+    model = make_rfpg(seed=0)
+    assert not hasattr(model, "novelty_net") and len(model.policy.trained_networks) == 3
+    assert len(make_model(seed=0).policy.trained_networks) == 5
 
 
 def test_novelty_is_highest_where_no_state_was_seen():
@@ -114,7 +118,9 @@ def test_novelty_trains_and_logs(tmp_path, source):
     assert not all(th.equal(a, b) for a, b in zip(before, after, strict=True))
 
 
-@pytest.mark.parametrize("kwargs", [dict(novelty_coef=-0.1), dict(novelty_half_life=0.0), dict(novelty_source="count")])
+@pytest.mark.parametrize(
+    "kwargs", [dict(novelty_coef=0.0), dict(novelty_coef=-0.1), dict(novelty_half_life=0.0), dict(novelty_source="count")]
+)
 def test_invalid_novelty_arguments(kwargs):
     with pytest.raises(ValueError, match="novelty"):
         make_model(**kwargs)
@@ -123,4 +129,18 @@ def test_invalid_novelty_arguments(kwargs):
 def test_invalid_novelty_networks():
     model = make_model(seed=0)
     with pytest.raises(ValueError, match="novelty must be one of"):
-        RFPGPolicy(model.observation_space, model.action_space, lambda _: 1e-3, novelty=True)
+        NoveltyPolicy(model.observation_space, model.action_space, lambda _: 1e-3, novelty=True)
+
+
+def test_save_load_keeps_the_novelty_networks(tmp_path):
+    model = make_model(seed=0, novelty_coef=0.5, novelty_half_life=3.0, novelty_source="disagreement", learning_starts=50)
+    model.learn(150)
+    model.save(tmp_path / "novelty.zip")
+    loaded = NoveltyRFPG.load(tmp_path / "novelty.zip")
+    assert (loaded.novelty_coef, loaded.novelty_half_life, loaded.novelty_source) == (0.5, 3.0, "disagreement")
+    assert isinstance(loaded.novelty_net, DisagreementNet) and loaded._novelty_scale == model._novelty_scale > 0
+    for name in ("novelty_net", "novelty_value"):
+        saved, restored = getattr(model, name).optimizer.state_dict(), getattr(loaded, name).optimizer.state_dict()
+        assert nested_equal(saved["state"], restored["state"]), name
+    loaded.set_env(model.get_env())
+    loaded.learn(50)

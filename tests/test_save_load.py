@@ -11,7 +11,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 
 from sb3_rfpg import RFPG, StateQuantityReplayBuffer
-from sb3_rfpg.policies import BoxNormalizeExtractor, DisagreementNet
+from sb3_rfpg.policies import BoxNormalizeExtractor
 from sb3_rfpg_envs import ContinuousFrozenLakeEnv
 
 
@@ -67,21 +67,12 @@ NON_DEFAULT_ARGUMENTS = dict(
     target_policy_noise=0.1,
     target_noise_clip=0.3,
     n_action_samples=4,
-    improvement_coef=0.5,
-    improvement_batch_size=8,
     policy_delay=3,
     horizon=3,
     actor_horizon=2,
     predict_with_target=True,
     target_batch_size=4,
     random_action_repeat=10,
-    outcome_bound=False,
-    residual_noise=False,
-    explore_until_outcome=False,
-    imagined_goal_w=False,
-    novelty_coef=0.5,
-    novelty_half_life=3.0,
-    novelty_source="disagreement",
     replay_buffer_class=CustomBuffer,
     # SB3 refuses optimize_memory_usage together with handle_timeout_termination
     replay_buffer_kwargs=dict(handle_timeout_termination=False),
@@ -133,11 +124,6 @@ def test_save_load_keeps_every_constructor_argument(tmp_path):
     assert loaded.value_net.n_values == 3 and loaded.value_net(th.zeros((1, 2))).shape == (1, 3)
     assert loaded.actor.optimizer.param_groups[0]["lr"] == 5e-4
     assert loaded.policy.predict_with_target
-    # The novelty networks, their optimizers and the novelty scale are restored
-    assert isinstance(loaded.novelty_net, DisagreementNet) and loaded._novelty_scale == model._novelty_scale > 0
-    for name in ("novelty_net", "novelty_value"):
-        saved, restored = getattr(model, name).optimizer.state_dict(), getattr(loaded, name).optimizer.state_dict()
-        assert nested_equal(saved["state"], restored["state"]), name
     loaded.set_env(gym.make(ENV_ID))
     loaded.learn(50)
     assert loaded.ep_info_buffer.maxlen == 10

@@ -1,7 +1,7 @@
 import gymnasium as gym
 import pytest
 import torch as th
-from helpers import ENV_ID, TINY, make_model, nested_equal
+from helpers import ENV_ID, TINY, make_model, nested_equal, with_readings
 from torch.nn.utils import parameters_to_vector
 
 from sb3_rfpg import RFPG, StateQuantitySamples
@@ -102,7 +102,7 @@ def test_residual_draws_are_rows_of_the_batch():
 def test_residual_noise_changes_the_update():
     # Switched off, no residual enters the value targets or the actor loss: the same seed then learns something else
     def value_net_after(residual_noise: bool) -> th.Tensor:
-        model = make_model(seed=0, residual_noise=residual_noise)
+        model = make_model(algorithm=with_readings(residual_noise=residual_noise), seed=0)
         model.learn(150)
         return parameters_to_vector(model.value_net.parameters()).detach()
 
@@ -151,8 +151,9 @@ def test_value_targets_read_the_outcome_bound(outcome_bound):
 def test_improvement_batch_size():
     # The improvement term samples actions for the first improvement_batch_size states of each batch: the whole
     # batch is the same as None, fewer states change the actor's update
-    def actor_after(**kwargs):
-        model = make_model(seed=0, n_action_samples=4, policy_delay=1, **kwargs)
+    def actor_after(improvement_batch_size):
+        algorithm = with_readings(improvement_batch_size=improvement_batch_size)
+        model = make_model(algorithm=algorithm, seed=0, n_action_samples=4, policy_delay=1)
         model.learn(150)
         return parameters_to_vector(model.actor.parameters()).detach()
 

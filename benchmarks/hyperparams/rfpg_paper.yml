@@ -1,5 +1,6 @@
 # Algorithm 1 as the paper writes it (sb3_rfpg.paper_hyperparams), on the suite's protocol (batch size, warm-up,
-# networks) as rfpg.yml: python -m benchmarks.train --algo rfpg -conf benchmarks/hyperparams/rfpg_paper.yml
+# networks) as rfpg.yml, with the paper's own readings where RFPG's are fixed (outcome_bound, residual_noise,
+# explore_until_outcome: benchmarks/readings.py): python -m benchmarks.train --algo rfpg_ablation -conf benchmarks/hyperparams/rfpg_paper.yml
 # One-step value targets, gamma 0.9, one value network of the observation alone, plain epsilon-greedy from the first step,
 # every network updated at every env step, eq. 4 alone as the actor loss.
 ContinuousFrozenLake-v0: &paper

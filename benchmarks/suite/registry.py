@@ -163,7 +163,7 @@ ALGORITHMS = {
         "RFPG (no relabelling)", "rfpg", "rfpg_goals.yml", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
     ),
     "rfpg_goals_learned_w": Algorithm(
-        "RFPG (relabelled goals, imagined ends from Ŵ only)", "rfpg", "rfpg_goals.yml", {"imagined_goal_w": "False"}
+        "RFPG (relabelled goals, imagined ends from Ŵ only)", "rfpg_ablation", "rfpg_goals.yml", {"imagined_goal_w": "False"}
     ),
     "sac_her_goals": Algorithm("SAC + HER", "sac", "sac_her_goals.yml"),
     "tqc_her_goals": Algorithm("TQC + HER", "tqc", "tqc_her_goals.yml"),
