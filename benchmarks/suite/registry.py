@@ -253,6 +253,21 @@ def goal_suite(env_ids: tuple[str, ...]) -> Suite:
     return Suite(GOAL_ALGORITHMS, env_ids, (0, 1, 2, 3, 4), steps, n_evaluations=10, eval_episodes=30)
 
 
+# RFPG's defaults on the goal tasks, one piece per task
+GOAL_DEFAULTS_PIECES = {
+    "defaults_fetch_reach": FETCH_REACH,
+    "defaults_goal_lake": RANDOM_GOAL_LAKE,
+    "defaults_point_maze_umaze": POINT_MAZE_UMAZE,
+    "defaults_point_maze_medium": POINT_MAZE_MEDIUM,
+}
+
+
+def goal_defaults_suite(env_id: str) -> Suite:
+    """RFPG's defaults beside the tuned RFPG and SAC and TQC + HER on a goal task, the goals suite's protocol."""
+    algorithms = ("rfpg_defaults", "rfpg_goals", "sac_her_goals", "tqc_her_goals")
+    return Suite(algorithms, (env_id,), (0, 1, 2, 3, 4), {env_id: GOAL_TASK_STEPS[env_id]}, n_evaluations=10, eval_episodes=30)
+
+
 SUITES = {
     # A few minutes on 2 cores: RFPG takes about 4 ms per step, DDPG about 3 ms
     "quick": Suite(("rfpg", "ddpg", "ddpg_goal"), (LAKE4,), (0, 1, 2), {LAKE4: 10_000}, n_evaluations=10, eval_episodes=20),
@@ -329,14 +344,7 @@ SUITES = {
     ),
     # RFPG's defaults beside the tuned RFPG and the strongest baselines, on each suite's protocol, one piece per task
     # (the tuned and baseline rows are those suites' runs, shared)
-    "defaults_fetch_reach": Suite(
-        ("rfpg_defaults", "rfpg_goals", "sac_her_goals", "tqc_her_goals"),
-        (FETCH_REACH,),
-        (0, 1, 2, 3, 4),
-        {FETCH_REACH: GOAL_TASK_STEPS[FETCH_REACH]},
-        n_evaluations=10,
-        eval_episodes=30,
-    ),
+    **{name: goal_defaults_suite(env_id) for name, env_id in GOAL_DEFAULTS_PIECES.items()},
     "defaults_cartpole": Suite(
         ("rfpg_defaults", "rfpg", "ddpg_env", "ddpg_ou", "sac_env"),
         (CARTPOLE,),
