@@ -31,7 +31,7 @@ V07 = {"train_freq": 1}
 V06 = {**V07, "explore_until_outcome": False}
 # The defaults of versions 0.4 and 0.5 (gamma 0.95; the networks see the normalised observation, no Fourier features;
 # no outcome bound; P's mean next state, no residual noise): every row measured before 0.6 pins them. A features extractor is
-# named by its class in sb3_rfpg.policies
+# named by its class in sb3_rfpg.features
 V04 = {
     **V06,
     "gamma": 0.95,
@@ -102,12 +102,12 @@ VARIANTS: dict[str, dict[str, Any]] = {
 
 def variant_kwargs(variant: str) -> dict[str, Any]:
     """RFPG's keyword arguments for ``variant`` (a new dict), with a features extractor named by its class resolved."""
-    from sb3_rfpg import policies
+    from sb3_rfpg import features
 
     kwargs = pinned(VARIANTS[variant])
     extractor = kwargs.get("policy_kwargs", {}).get("features_extractor_class")
     if isinstance(extractor, str):
-        kwargs["policy_kwargs"]["features_extractor_class"] = getattr(policies, extractor)
+        kwargs["policy_kwargs"]["features_extractor_class"] = getattr(features, extractor)
     return kwargs
 
 
@@ -137,7 +137,7 @@ def sampled_target_rfpg():
     import torch as th
 
     from benchmarks.readings import AblatedRFPG
-    from sb3_rfpg.rfpg import outcome_bounded, special_states
+    from sb3_rfpg.targets import outcome_bounded, special_states
 
     class SampledTargetRFPG(AblatedRFPG):
         def _value_targets(self, batch, residuals=None):

@@ -41,8 +41,8 @@ from benchmarks.ablation import variant_kwargs
 from benchmarks.readings import AblatedRFPG
 from benchmarks.suite.registry import GOAL_LAKES
 from sb3_rfpg import RFPG
+from sb3_rfpg.features import BoxNormalizeExtractor
 from sb3_rfpg.novelty import NoveltyRFPG
-from sb3_rfpg.policies import BoxNormalizeExtractor
 
 NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))}
 # Hindsight experience replay as the suites' *_her.yml configs: the 'future' strategy with 4 sampled goals

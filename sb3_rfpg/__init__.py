@@ -4,7 +4,8 @@ from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer
 from sb3_rfpg.novelty import NoveltyRFPG
 from sb3_rfpg.policies import RFPGPolicy
-from sb3_rfpg.rfpg import RFPG, paper_hyperparams
+from sb3_rfpg.presets import paper_hyperparams
+from sb3_rfpg.rfpg import RFPG
 from sb3_rfpg.wrappers import GoalStateQuantityWrapper, StateQuantityWrapper
 
 # Read the version from a single source

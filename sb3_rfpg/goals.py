@@ -1,4 +1,4 @@
-"""Goal-conditioned RFPG: the flat layout of a ``GoalEnv`` observation and a replay buffer that relabels goals."""
+"""Goal-conditioned RFPG: a replay buffer that relabels goals and recomputes w for them with the env."""
 
 from typing import Any, cast
 
@@ -9,78 +9,9 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from stable_baselines3.her.goal_selection_strategy import KEY_TO_GOAL_STRATEGY, GoalSelectionStrategy
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
+from sb3_rfpg.features import GoalLayout
 
-GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
 STATE_QUANTITY_METHOD = "compute_state_quantity"
-
-
-def is_goal_space(observation_space: spaces.Space) -> bool:
-    """Whether ``observation_space`` is a ``Dict`` of Boxes with Gymnasium-Robotics' three ``GoalEnv`` keys."""
-    return (
-        isinstance(observation_space, spaces.Dict)
-        and set(observation_space.spaces) == set(GOAL_KEYS)
-        and all(isinstance(space, spaces.Box) for space in observation_space.spaces.values())
-    )
-
-
-class GoalLayout:
-    """
-    Where each part of a ``GoalEnv`` observation lies in the flat vector that RFPG's networks see:
-    ``[observation, achieved_goal, desired_goal]``, each part flattened.
-
-    :param observation_space: a ``Dict`` space with the keys ``observation``, ``achieved_goal`` and ``desired_goal``
-    """
-
-    def __init__(self, observation_space: spaces.Dict):
-        if not is_goal_space(observation_space):
-            raise ValueError(
-                f"A goal-conditioned observation space is a Dict of Boxes with the keys {GOAL_KEYS}, got {observation_space}"
-            )
-        self.observation_space = observation_space
-        self.boxes = {key: cast(spaces.Box, observation_space[key]) for key in GOAL_KEYS}
-        sizes = [int(np.prod(self.boxes[key].shape)) for key in GOAL_KEYS]
-        ends = np.cumsum(sizes)
-        self.slices = {key: slice(int(end - size), int(end)) for key, size, end in zip(GOAL_KEYS, sizes, ends, strict=True)}
-        low = np.concatenate([np.asarray(self.boxes[key].low, dtype=np.float32).ravel() for key in GOAL_KEYS])
-        high = np.concatenate([np.asarray(self.boxes[key].high, dtype=np.float32).ravel() for key in GOAL_KEYS])
-        self.flat_space = spaces.Box(low, high, dtype=np.float32)
-        self.achieved = self.slices["achieved_goal"]
-        self.desired = self.slices["desired_goal"]
-
-    def flatten(self, observation: dict[str, Any]) -> Any:
-        """The flat vectors of a dict of arrays or tensors with a leading batch dimension, shape (batch, flat_dim)."""
-        parts = [observation[key].reshape(len(observation[key]), -1) for key in GOAL_KEYS]
-        if isinstance(parts[0], th.Tensor):
-            return th.cat([part.float() for part in parts], dim=1)
-        return np.concatenate(parts, axis=1).astype(np.float32)
-
-    def unflatten(self, flat: np.ndarray) -> dict[str, np.ndarray]:
-        """The dict of arrays of flat vectors of shape (batch, flat_dim)."""
-        return {key: flat[:, self.slices[key]].reshape(-1, *self.boxes[key].shape) for key in GOAL_KEYS}
-
-    def pool_goals(self, mean: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """
-        The statistics of the flat observation with the achieved and the desired goal's pooled (the mean and variance
-        of the two parts taken together, each given half the weight), so that a standardised achieved goal equals the
-        standardised desired goal where the two are equal: the goal's distance reads in one unit.
-
-        :param mean: each coordinate's mean, shape (flat_dim,)
-        :param var: each coordinate's variance, shape (flat_dim,)
-        :return: new arrays, the pooled mean and variance
-        """
-        mean, var = np.array(mean, dtype=np.float64), np.array(var, dtype=np.float64)
-        achieved, desired = (mean[self.achieved], var[self.achieved]), (mean[self.desired], var[self.desired])
-        pooled_mean = (achieved[0] + desired[0]) / 2
-        pooled_var = (achieved[1] + desired[1]) / 2 + ((achieved[0] - desired[0]) / 2) ** 2
-        for part in (self.achieved, self.desired):
-            mean[part], var[part] = pooled_mean, pooled_var
-        return mean, var
-
-    def predicted_mask(self) -> np.ndarray:
-        """1.0 on the coordinates that the prediction network predicts; 0.0 on the desired goal, which no step changes."""
-        mask = np.ones(self.flat_space.shape, dtype=np.float32)
-        mask[self.desired] = 0.0
-        return mask
 
 
 def check_state_quantity_method(env: VecEnv) -> None:

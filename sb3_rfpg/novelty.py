@@ -22,8 +22,9 @@ from torch import nn
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantitySamples
-from sb3_rfpg.policies import EnsembleLinear, ObservationChangeModel, RFPGPolicy, ValueNet
+from sb3_rfpg.policies import EnsembleLinear, RFPGPolicy, ValueNet
 from sb3_rfpg.rfpg import RFPG
+from sb3_rfpg.world_model import ObservationChangeModel
 
 # What the novelty of a transition is: the error of a random network distillation, or an ensemble's disagreement
 NOVELTY_SOURCES = ("rnd", "disagreement")

@@ -1,8 +1,6 @@
 import io
-import json
 import pathlib
-import zipfile
-from typing import Any, ClassVar, NamedTuple, TypeVar, cast
+from typing import Any, ClassVar, TypeVar, cast
 
 import numpy as np
 import torch as th
@@ -19,145 +17,14 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
-from sb3_rfpg.goals import GoalStateQuantityReplayBuffer, is_goal_space
-from sb3_rfpg.policies import Actor, MlpPolicy, MultiInputPolicy, PredictionNet, RFPGPolicy, ValueNet, check_observation_space
+from sb3_rfpg.features import check_observation_space, is_goal_space
+from sb3_rfpg.goals import GoalStateQuantityReplayBuffer
+from sb3_rfpg.model_file import check_model_file
+from sb3_rfpg.policies import Actor, MlpPolicy, MultiInputPolicy, RFPGPolicy, ValueNet
+from sb3_rfpg.targets import TrainingBatch, imagined_value, outcome_bounded
+from sb3_rfpg.world_model import PredictionNet
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
-
-
-def outcome_bounded(targets: th.Tensor, steps_to_outcome: th.Tensor, outcomes: th.Tensor, gamma: float) -> th.Tensor:
-    """
-    Value targets raised to what the stored segment got from each state, gamma^k * w(s_k) at the special state s_k
-    that ended it k steps on: the value of s is at least that (the behaviour policy reached s_k from s), which carries a
-    target's value back along every stored path to it at once, not H steps per update. A state whose segment has no
-    known outcome (``steps_to_outcome`` -1) keeps its target.
-
-    :param targets: shape (batch, 1)
-    :param steps_to_outcome: k, shape (batch, 1), -1 where not known
-    :param outcomes: w(s_k), shape (batch, 1)
-    """
-    achieved = th.pow(gamma, steps_to_outcome.float()) * outcomes
-    return th.where(steps_to_outcome > 0, th.maximum(targets, achieved), targets)
-
-
-def special_states(samples: StateQuantitySamples) -> th.Tensor:
-    """Next states whose value is their own w (eq. 5 and 6): terminal states and targets or failures, shape (n, 1)."""
-    return (samples.dones > 0) | (samples.state_quantities != 0)
-
-
-class TrainingBatch(NamedTuple):
-    """
-    The transitions of one gradient step: the ``n_sampled`` samples of Algorithm 1 line 8, followed by the extra
-    transitions into a target state (``target_batch_size``).
-    """
-
-    samples: StateQuantitySamples
-    n_sampled: int
-
-    @property
-    def sampled(self) -> StateQuantitySamples:
-        """The first ``n_sampled`` transitions: the states whose value targets (eq. 5) and actions (eq. 4) are learned."""
-        return StateQuantitySamples(*(tensor[: self.n_sampled] for tensor in self.samples))
-
-    @property
-    def special(self) -> th.Tensor:
-        """The special next states of the batch (``special_states``), shape (n, 1)."""
-        return special_states(self.samples)
-
-
-def imagined_value(values: th.Tensor, end_probabilities: th.Tensor, gamma: float) -> th.Tensor:
-    """
-    The value target of eq. 5 unrolled over an imagined rollout s_1 ... s_H of H steps, shape (batch, 1).
-
-    Step k+1 ends the imagined episode with probability q_k; an episode that ends at s_{k+1} is worth the value
-    there, G'(s_{k+1}) (which eq. 6 regresses to W(s_{k+1}) at a special state), and one that lasts H steps is worth
-    G'(s_H)::
-
-        V(s) = sum_{k < H-1} gamma^(k+1) * prod_{j<k} (1 - q_j) * q_k * G'(s_{k+1})
-               + gamma^H * prod_{j<H-1} (1 - q_j) * G'(s_H)
-
-    A spurious end (q_k > 0 at a general state) only shortens the horizon there: G'(s_{k+1}) is still a valid bootstrap.
-    With H = 1 this is gamma * G'(s_1), the one-step target of eq. 5.
-
-    :param values: G'(s_{k+1}) for k < H, shape (H, batch, 1)
-    :param end_probabilities: q_k for k < H - 1, shape (H - 1, batch, 1)
-    :param gamma: the discount of eq. 5
-    """
-    horizon = len(values)
-    # Probability that the imagined episode ends at step k+1: (1 - q_0) ... (1 - q_{k-1}) q_k, the last step gets the rest
-    continuing = th.cumprod(1.0 - end_probabilities, dim=0)
-    ones = th.ones_like(values[:1])
-    ends = th.cat([end_probabilities, ones]) * th.cat([ones, continuing])
-    discounts = gamma ** th.arange(1, horizon + 1, device=values.device, dtype=values.dtype)
-    return (discounts.reshape(-1, 1, 1) * ends * values).sum(dim=0)
-
-
-def paper_hyperparams() -> dict[str, Any]:
-    """
-    RFPG's keyword arguments for Algorithm 1 as the paper writes it, a new dict: ``RFPG("MlpPolicy", env,
-    **paper_hyperparams())``. One-step value targets (eq. 5 with H = 1), gamma 0.9 (§4.1), one value network whose
-    input is the observation alone, plain epsilon-greedy exploration, every network updated at every env step, eq. 4
-    alone as the actor loss (docs/algorithm.md, "Defaults", compares the two). RFPG's fixed readings of the paper (the
-    class docstring) stay; ``benchmarks/ablation.py``'s ``paper`` arm switches them off too.
-    """
-    return dict(
-        gamma=0.9,
-        train_freq=1,
-        policy_delay=1,
-        horizon=1,
-        target_batch_size=0,
-        n_action_samples=0,
-        random_action_repeat=1,
-        target_policy_noise=0.0,
-        policy_kwargs=dict(n_values=1, features_extractor_kwargs=dict(n_frequencies=0)),
-    )
-
-
-def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any] | None:
-    """
-    Read the ``data`` member of a saved model and raise a ``ValueError`` that says what to do when it cannot be
-    an RFPG model: a damaged file, or a model of another algorithm. Reads the file only.
-
-    :param path: what ``RFPG.load`` was given
-    :return: the ``data`` member as JSON (its objects serialised), or None where SB3's load is left to say what is wrong
-    """
-    if isinstance(path, (str, pathlib.Path)):
-        path = pathlib.Path(path)
-        if not path.exists() and path.with_suffix(".zip").exists():
-            path = path.with_suffix(".zip")
-        if not path.is_file():
-            return None  # SB3's load names a missing file
-    name = path if isinstance(path, pathlib.Path) else "the saved model"
-    position = None if isinstance(path, pathlib.Path) else path.tell()
-    try:
-        with zipfile.ZipFile(path) as archive:
-            if "data" not in archive.namelist():
-                raise ValueError(
-                    f"{name} is damaged: it has no 'data' member, as a file cut short in a copy or a download has. "
-                    "Save or copy the model again."
-                )
-            data = json.loads(archive.read("data"))
-    except zipfile.BadZipFile as error:
-        raise ValueError(
-            f"{name} wasn't a zip-file: it is damaged (a model file cut short, say) or not a model that save() wrote. "
-            "Save or copy the model again."
-        ) from error
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        return None  # SB3's load raises its own error for a garbled data member
-    finally:
-        if position is not None:
-            path.seek(position)  # type: ignore[union-attr]
-    policy_class = data.get("policy_class")
-    module = policy_class.get("__module__", "") if isinstance(policy_class, dict) else ""
-    if module and not module.startswith("sb3_rfpg"):
-        if module == "stable_baselines3.td3.policies":
-            # SB3's DDPG is TD3 with every step delayed by one and no target noise clipping
-            algorithm = "DDPG" if data.get("policy_delay") == 1 and data.get("target_noise_clip") == 0.0 else "TD3"
-            hint = f"a {algorithm} model: stable_baselines3.{algorithm}.load reads it"
-        else:
-            hint = f"the model of another algorithm, whose policy comes from {module}: load it with that algorithm's load"
-        raise ValueError(f"{name} is not an RFPG model. It holds {hint}.")
-    return data
 
 
 class RFPG(OffPolicyAlgorithm):
@@ -165,88 +32,60 @@ class RFPG(OffPolicyAlgorithm):
     Reward-Free Policy Gradient (RFPG)
     Paper: "Reward-Free Reinforcement Learning Algorithm Using Prediction Network", Yu, Feng and Liu.
 
-    RFPG reads no reward. The environment reports the state quantity w of eq. 3 in ``info["state_quantity"]``
-    (+1 for a target state, -1 for a failure state, 0 otherwise). Three networks learn from it: the prediction
-    network P(s, a) -> s' (eq. 7), the state-value network G(s) (eq. 5 and 6) and the action network A(s),
-    trained to maximise G(P(s, A(s))) (eq. 4). A and G have soft-updated targets (Algorithm 1, line 12).
-    ``docs/algorithm.md`` maps every equation and line of Algorithm 1 to this file and states each reading
-    of the paper, with the measurements behind it.
+    RFPG reads no reward: the env reports the state quantity w of eq. 3 in ``info["state_quantity"]`` (+1 target,
+    -1 failure, 0 otherwise). The prediction network P(s, a) -> s' learns eq. 7, the state-value network G(s) eq. 5 and
+    6, and the action network A(s) maximises G(P(s, A(s))) (eq. 4); A and G have soft-updated targets. Coordinates of
+    the observation with an infinite bound are standardised by running statistics, the others mapped by their bounds.
+    The readings of the paper that RFPG always makes (``outcome_bound``, ``residual_noise``, ``explore_until_outcome``,
+    ``imagined_goal_w``, ``improvement_batch_size``, ``improvement_coef``) are class attributes that an ablation's
+    subclass switches off. ``docs/algorithm.md`` maps each equation and line of Algorithm 1 to this file, with the
+    measurement behind each default.
 
-    RFPG always makes these readings of the paper, each measured against its alternative in docs/algorithm.md:
-    value targets are raised to what the stored episode got from the state (``outcome_bound``: optimality tightening,
-    He et al. 2017), P's predicted next states carry a residual of the batch drawn as a sample of the env's noise
-    (``residual_noise``: G at P's mean next state overrates a state beside a hole that a slip falls into), every action
-    is random until the first state with w != 0 is stored (``explore_until_outcome``: before that G has nothing to
-    rate), the policy-improvement term samples actions for the batch's first 64 states (``improvement_batch_size``),
-    and on a goal task an imagined state's w is read from the achieved goal that P predicts (``imagined_goal_w``).
-    They are class attributes, which ``benchmarks/ablation.py`` switches off in a subclass to measure them.
-
-    :param policy: The policy model to use (MlpPolicy)
-    :param env: The environment to learn from (if registered in Gym, can be str). It must report
-        ``info["state_quantity"]`` on every step.
-    :param learning_rate: learning rate for the Adam optimizers of A, G and P;
-        it can be a function of the current progress remaining (from 1 to 0)
+    :param policy: The policy model to use (MlpPolicy, MultiInputPolicy)
+    :param env: The environment to learn from (if registered in Gym, can be str); it reports ``info["state_quantity"]``
+    :param learning_rate: learning rate of the Adam optimizers of A, G and P, or a schedule of the progress remaining
     :param buffer_size: size of the replay buffer (the paper's experience pool R)
     :param learning_starts: how many steps of uniformly random actions to collect before learning starts
     :param batch_size: Minibatch size n of each gradient update (Algorithm 1, line 8)
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
-    :param gamma: the discount ("attenuation coefficient") of eq. 5; 0.99, so that a goal 70 steps away is still
-        worth about half its w (docs/algorithm.md, "Defaults")
-    :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
-        like ``(5, "step")`` or ``(2, "episode")``. The default 2 (one gradient step per two env steps) takes about
-        half the time per env step of 1 and ends every benchmark task as well (docs/algorithm.md, "Defaults");
-        1 gets there in fewer env steps
-    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
-        Set to ``-1`` means to do as many gradient steps as steps done in the environment during the rollout.
-    :param exploration_rate: epsilon of the epsilon-greedy exploration (Algorithm 1, line 6): the probability of
-        a uniformly random action instead of the action network's. A float, or a schedule of the progress
-        remaining (from 1 to 0).
-    :param random_action_repeat: the longest that epsilon-greedy's random action is held: each random action lasts
-        a duration drawn from a zeta distribution (exponent 2) capped at this many steps, temporally-extended
-        epsilon-greedy (Dabney et al., 2021); 1 is plain epsilon-greedy, a new random action at every step
+    :param gamma: the discount of eq. 5: a target k steps away is worth gamma^k; lower it where every target is a few
+        steps away
+    :param train_freq: Update the model every ``train_freq`` steps, or a tuple like ``(5, "step")``; the default, one
+        gradient step per two env steps, halves the time per env step, and 1 reaches a target in fewer env steps
+    :param gradient_steps: How many gradient steps to do after each rollout (``-1``: as many as env steps)
+    :param exploration_rate: epsilon of epsilon-greedy (Algorithm 1, line 6), a float or a schedule of the progress
+        remaining
+    :param random_action_repeat: the longest that a random action is held (a zeta-distributed duration,
+        temporally-extended epsilon-greedy, Dabney et al., 2021); 1 is plain epsilon-greedy, for tasks where a held
+        action soon ends in a failure, such as balancing a pole
     :param action_noise: optional action noise added to the action network's action (when it is taken)
-    :param target_policy_noise: Standard deviation of the Gaussian noise on A-target's action inside the
-        value target (target policy smoothing, as in TD3); 0 disables it
+    :param target_policy_noise: Standard deviation of the Gaussian noise on A-target's action in the value target
+        (target policy smoothing, as in TD3); 0 disables it
     :param target_noise_clip: Limit for absolute value of the target policy smoothing noise
-    :param n_action_samples: number of uniformly random actions compared with A(s) under G(P(s, .)) in the
-        policy-improvement term of the actor loss: where G is flat and eq. 4 has
-        no gradient, the term still pulls A(s) towards the best of them when it beats A(s). 0 disables the term: the
-        actor loss is eq. 4 alone
-    :param policy_delay: the action network and both targets are updated once every ``policy_delay`` gradient
-        steps, P and G at every step (TD3's delayed policy updates); 1 updates all at every step, as Algorithm 1
-        does. The default 2 learns as well (docs/algorithm.md) and takes a fifth less time per gradient step
-    :param horizon: number of steps H that the value target of a general state imagines through P and A-target
-        before it bootstraps from G-target (model-based value expansion); imagined episodes end where the
-        prediction network's learned end-of-episode model Ŵ says so. 1 is the one-step target of eq. 5
-    :param actor_horizon: number of steps that eq. 4 looks ahead: A maximises the value of an imagined rollout of this
-        many steps through P and A itself (the gradient flows through every step into A), read as the value targets
-        read theirs (Ŵ's ends, G at the last state). 1 is eq. 4, max G(P(s, A(s))): on a task where one step moves the
-        state little, an action's effect on G is then small beside G's errors
-    :param predict_with_target: the deterministic action, ``predict(obs, deterministic=True)`` (with which SB3's
-        ``EvalCallback`` and the RL Zoo evaluate), is A-target's, the Polyak average of A (Algorithm 1, line 12),
-        instead of A's; training still acts with A. Where successive updates of A move between policies that
-        succeed and policies that fail (CartPole's cart that drifts off the track one way, then the other), the
-        average of the recent ones is the steadier policy to deploy (docs/algorithm.md, "Survival tasks")
-    :param target_batch_size: number of transitions into a target state (w = +1), drawn from all that the buffer
-        holds, added to each batch's special states: the value loss (eq. 6) and P's Ŵ then see the rarest states
-        at every step, not only in the few batches that happen to hold one; 0 disables it
-    :param replay_buffer_class: Replay buffer class to use; it must store the state quantity: a subclass of
-        ``StateQuantityReplayBuffer`` (the default for Box observations) or, for a goal-conditioned task, of
-        ``GoalStateQuantityReplayBuffer`` (the default for its Dict observations, which relabels goals)
-    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation, e.g.
-        ``dict(n_sampled_goal=1, goal_selection_strategy="future")`` for ``GoalStateQuantityReplayBuffer``
-    :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer
-        at a cost of more complexity.
-    :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
-        the reported success rate, mean episode length, and mean reward over
+    :param n_action_samples: number of uniform random actions that the policy-improvement term compares with A(s)
+        under G(P(s, .)), pulling A towards a better one where G is flat and eq. 4 has no gradient; 0: eq. 4 alone
+    :param policy_delay: A and both targets are updated once every ``policy_delay`` gradient steps, P and G at every
+        step (TD3's delayed policy updates); 1 updates all at every step, as Algorithm 1 does
+    :param horizon: number of steps H that a value target imagines through P and A-target before it bootstraps from
+        G-target, ending where P's end-of-episode model Ŵ says so; 1 is eq. 5's one-step target, cheaper where every
+        target is a few steps away
+    :param actor_horizon: number of imagined steps through P and A that eq. 4 looks ahead; 1 is eq. 4 as it reads.
+        More helps where the way to a target first leads away from it (a wall between the two)
+    :param predict_with_target: deterministic actions, as ``EvalCallback`` takes, come from A-target, the Polyak
+        average of A; for tasks where successive updates of A swing between success and failure
+    :param target_batch_size: number of transitions into a target state (w = +1) added to each batch, so that eq. 6
+        and Ŵ see the rarest states at every step; 0 disables it
+    :param replay_buffer_class: Replay buffer class to use, a ``StateQuantityReplayBuffer`` (the default for Box
+        observations) or, for a goal-conditioned task, a ``GoalStateQuantityReplayBuffer`` (which relabels goals)
+    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
+    :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer at a cost of more complexity
+    :param stats_window_size: Window size for the rollout logging, in episodes
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
-    :param policy_kwargs: additional arguments to be passed to the policy on creation, e.g. ``net_arch`` or
-        ``features_extractor_class`` (``RFPGPolicy``'s parameters)
-    :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or wrappers used), 2 for
-        debug messages
+    :param policy_kwargs: additional arguments to be passed to the policy on creation (``RFPGPolicy``'s parameters)
+    :param verbose: Verbosity level: 0 for no output, 1 for info messages (the device, the wrappers and how the
+        networks see the observation), 2 for debug messages
     :param seed: Seed for the pseudo random generators
-    :param device: Device (cpu, cuda, ...) on which the code should be run.
-        Setting it to auto, the code will be run on the GPU if possible.
+    :param device: Device (cpu, cuda, ...) on which the code should be run (auto: the GPU if possible)
     :param _init_setup_model: Whether or not to build the network at the creation of the instance
     """
 

@@ -9,8 +9,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_rfpg import RFPG
-from sb3_rfpg.goals import GoalLayout
-from sb3_rfpg.policies import CLIP_STANDARDIZED, BoxNormalizeExtractor, bounded_coordinates
+from sb3_rfpg.features import CLIP_STANDARDIZED, BoxNormalizeExtractor, GoalLayout, bounded_coordinates
 
 # Cart position and pole angle are bounded; both velocities are not
 CARTPOLE = "RewardFreeCartPoleContinuous-v1"

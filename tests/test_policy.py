@@ -12,7 +12,8 @@ from torch import nn
 from torch.nn.utils import parameters_to_vector
 
 from sb3_rfpg import RFPG
-from sb3_rfpg.policies import BoxNormalizeExtractor, EnsembleLinear, FourierFeaturesExtractor
+from sb3_rfpg.features import BoxNormalizeExtractor, FourierFeaturesExtractor
+from sb3_rfpg.policies import EnsembleLinear
 
 
 def layer_sizes(network: nn.Module) -> list[int]:

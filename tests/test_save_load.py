@@ -11,7 +11,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 
 from sb3_rfpg import RFPG, StateQuantityReplayBuffer
-from sb3_rfpg.policies import BoxNormalizeExtractor
+from sb3_rfpg.features import BoxNormalizeExtractor
 from sb3_rfpg_envs import ContinuousFrozenLakeEnv
 
 

@@ -5,8 +5,8 @@ from helpers import ENV_ID, TINY, make_model, nested_equal, with_readings
 from torch.nn.utils import parameters_to_vector
 
 from sb3_rfpg import RFPG, StateQuantitySamples
-from sb3_rfpg.policies import BoxNormalizeExtractor
-from sb3_rfpg.rfpg import TrainingBatch, imagined_value, outcome_bounded
+from sb3_rfpg.features import BoxNormalizeExtractor
+from sb3_rfpg.targets import TrainingBatch, imagined_value, outcome_bounded
 
 
 def hand_set_model(horizon: int, delta: tuple[float, float], special_logit: float) -> RFPG:

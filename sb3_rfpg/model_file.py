@@ -1,0 +1,54 @@
+"""The check of a saved model's file that ``RFPG.load`` makes before SB3 reads it."""
+
+import io
+import json
+import pathlib
+import zipfile
+from typing import Any
+
+
+def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any] | None:
+    """
+    Read the ``data`` member of a saved model and raise a ``ValueError`` that says what to do when it cannot be
+    an RFPG model: a damaged file, or a model of another algorithm. Reads the file only.
+
+    :param path: what ``RFPG.load`` was given
+    :return: the ``data`` member as JSON (its objects serialised), or None where SB3's load is left to say what is wrong
+    """
+    if isinstance(path, (str, pathlib.Path)):
+        path = pathlib.Path(path)
+        if not path.exists() and path.with_suffix(".zip").exists():
+            path = path.with_suffix(".zip")
+        if not path.is_file():
+            return None  # SB3's load names a missing file
+    name = path if isinstance(path, pathlib.Path) else "the saved model"
+    position = None if isinstance(path, pathlib.Path) else path.tell()
+    try:
+        with zipfile.ZipFile(path) as archive:
+            if "data" not in archive.namelist():
+                raise ValueError(
+                    f"{name} is damaged: it has no 'data' member, as a file cut short in a copy or a download has. "
+                    "Save or copy the model again."
+                )
+            data = json.loads(archive.read("data"))
+    except zipfile.BadZipFile as error:
+        raise ValueError(
+            f"{name} wasn't a zip-file: it is damaged (a model file cut short, say) or not a model that save() wrote. "
+            "Save or copy the model again."
+        ) from error
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return None  # SB3's load raises its own error for a garbled data member
+    finally:
+        if position is not None:
+            path.seek(position)  # type: ignore[union-attr]
+    policy_class = data.get("policy_class")
+    module = policy_class.get("__module__", "") if isinstance(policy_class, dict) else ""
+    if module and not module.startswith("sb3_rfpg"):
+        if module == "stable_baselines3.td3.policies":
+            # SB3's DDPG is TD3 with every step delayed by one and no target noise clipping
+            algorithm = "DDPG" if data.get("policy_delay") == 1 and data.get("target_noise_clip") == 0.0 else "TD3"
+            hint = f"a {algorithm} model: stable_baselines3.{algorithm}.load reads it"
+        else:
+            hint = f"the model of another algorithm, whose policy comes from {module}: load it with that algorithm's load"
+        raise ValueError(f"{name} is not an RFPG model. It holds {hint}.")
+    return data
