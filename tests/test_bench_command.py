@@ -1,6 +1,7 @@
 """The suite's command as ``make bench`` runs it: a run of one's own beside the committed one, and reports that rebuild."""
 
 import shutil
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -107,3 +108,12 @@ def test_bench_trains_afresh_and_leaves_the_committed_records(tmp_path, monkeypa
     assert (record.read_bytes(), record.stat().st_mtime_ns) == before
     comparison = (local / "smoke" / "comparison.md").read_text()
     assert "| DDPG (r = w) | ContinuousFrozenLake-v0 | 1, 400 |" in comparison
+
+
+def test_time_left_at_the_rate_so_far():
+    from benchmarks.suite.runner import _time_left
+
+    assert _time_left(0, 100, start=0.0) == "time left: after the first episodes"
+    # A quarter of the steps in the time since start: three times as long again
+    start = time.monotonic() - 60
+    assert _time_left(25, 100, start) == "about 0:03:00 left"

@@ -31,6 +31,14 @@ def _duration(seconds: float) -> str:
     return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
 
 
+def _time_left(steps: int, total_steps: int, start: float) -> str:
+    """The time the remaining steps take at this machine's rate so far."""
+    elapsed = time.monotonic() - start
+    if steps == 0:
+        return "time left: after the first episodes"
+    return f"about {_duration(elapsed * (total_steps - steps) / steps)} left"
+
+
 # Ray runs a task again when its worker or its node is lost (not when its run fails), at most this many times
 MAX_RETRIES = 2
 # What every run's subprocess gets on top of its worker's environment: one thread for torch and the BLAS, no display
@@ -192,6 +200,7 @@ def execute(
         pending = {task.options(name=run.name).remote(run, output): run for run in todo}
         total_steps = sum(run.n_timesteps for run in todo)
         finished_steps = 0
+        start = time.monotonic()
         try:
             with tqdm(total=len(todo), unit="run", desc="runs", dynamic_ncols=True) as bar:
                 while pending:
@@ -210,7 +219,8 @@ def execute(
                             tqdm.write("\n    ".join([header, *outcome["log_tail"]]))
                         bar.update()
                     steps = finished_steps + sum(monitor_steps(run, output)[0] for run in pending.values())
-                    bar.set_postfix_str(f"{steps}/{total_steps} steps, {len(failed)} failed")
+                    left = _time_left(steps, total_steps, start)
+                    bar.set_postfix_str(f"{steps}/{total_steps} steps, {left}, {len(failed)} failed")
         except BaseException:
             # Ctrl-C or a bug of the runner: cancel the tasks (which stops their runs); the next call redoes them
             for ref in pending:
