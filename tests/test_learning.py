@@ -19,6 +19,8 @@ from collections.abc import Callable, Sequence
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium import spaces
+from gymnasium.wrappers import TransformObservation
 
 import sb3_rfpg_envs  # noqa: F401
 from benchmarks.random_policy import OPEN_LAKE
@@ -28,9 +30,11 @@ from sb3_rfpg.novelty import NoveltyRFPG
 LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
 
 
-def success_rate(model: RFPG, env_id: str = LAKE4, n_episodes: int = 20, first_seed: int = 1000, **env_kwargs) -> float:
-    """Success of the deterministic policy from the fixed start, with the 10 % slip."""
-    env = gym.make(env_id, **env_kwargs)
+def success_rate(
+    model: RFPG, env_id: str = LAKE4, n_episodes: int = 20, first_seed: int = 1000, env: gym.Env | None = None, **env_kwargs
+) -> float:
+    """Success of the deterministic policy from the fixed start, with the 10 % slip (on ``env`` where it is given)."""
+    env = gym.make(env_id, **env_kwargs) if env is None else env
     successes = 0
     for episode in range(n_episodes):
         obs, _ = env.reset(seed=first_seed + episode)
@@ -48,6 +52,32 @@ def train(seed: int, n_steps: int, env_id: str = LAKE4, **kwargs) -> RFPG:
 
 def test_learns_the_lake():
     assert success_rate(train(seed=0, n_steps=7_500)) >= 0.8
+
+
+def unbounded_lake(env: gym.Env) -> gym.Env:
+    """The lake's position in other units, 100 x + 1000, in a space with infinite bounds (as Fetch's or PointMaze's)."""
+    space = spaces.Box(-np.inf, np.inf, (2,), np.float32)
+    return TransformObservation(env, lambda obs: (100 * obs + 1000).astype(np.float32), space)
+
+
+def unbounded_lake_success(algorithm: type[RFPG] = RFPG) -> float:
+    model = algorithm("MlpPolicy", unbounded_lake(gym.make(LAKE4, start="random")), seed=0).learn(7_500)
+    return success_rate(model, env=unbounded_lake(gym.make(LAKE4)))
+
+
+def test_learns_the_lake_from_unbounded_observations():
+    # The running statistics standardise what the space's bounds cannot: seed 0 is at 100 %, as on the bounded lake
+    assert unbounded_lake_success() >= 0.8
+
+
+@pytest.mark.slow
+def test_unstandardised_unbounded_observations_do_not_learn():
+    # The check above can fail: the raw positions, 1000 to 1400, leave seed 0 at 0 %
+    class Unstandardised(RFPG):
+        def _standardize_unbounded(self) -> None:
+            pass
+
+    assert unbounded_lake_success(Unstandardised) < 0.5
 
 
 def test_broken_value_propagation_does_not_learn():
