@@ -3,6 +3,7 @@ import torch as th
 from helpers import ENV_ID, TINY
 
 from benchmarks import ablation
+from benchmarks.readings import AblatedRFPG
 
 
 @pytest.mark.parametrize(
@@ -20,6 +21,7 @@ def test_ablation_variants_train(make_algorithm, kwargs):
     assert all(th.isfinite(param).all() for param in model.policy.parameters())
 
 
-def test_every_variant_builds_its_kwargs():
+def test_every_variant_builds_a_model():
+    # Every arm's keyword arguments are the algorithm's: an option that RFPG no longer has fails here
     for variant in ablation.VARIANTS:
-        assert isinstance(ablation.variant_kwargs(variant), dict)
+        AblatedRFPG("MlpPolicy", ENV_ID, **{**TINY, **ablation.variant_kwargs(variant)})

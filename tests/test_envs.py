@@ -2,7 +2,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3 import DDPG
 from stable_baselines3.common.env_checker import check_env
 
 import sb3_rfpg_envs  # noqa: F401
@@ -237,6 +236,16 @@ def test_registered_specs():
         assert spec.max_episode_steps == steps and spec.reward_threshold is not None
 
 
-def test_stock_ddpg_runs():
-    model = DDPG("MlpPolicy", "ContinuousFrozenLake-v0", learning_starts=100, policy_kwargs=dict(net_arch=[16, 16]), seed=0)
-    model.learn(300)
+def test_sparse_reward_is_w():
+    # The baselines' sparse reward r = w: +1 at the goal, -1 in a hole, 0 elsewhere, on every step of random episodes
+    env = gym.make("ContinuousFrozenLake-v0", start="random")
+    env.action_space.seed(0)
+    env.reset(seed=0)
+    outcomes = set()
+    for _ in range(2_000):
+        _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert reward == info["state_quantity"]
+        outcomes.add(info["state_quantity"])
+        if terminated or truncated:
+            env.reset()
+    assert outcomes == {-1.0, 0.0, 1.0}

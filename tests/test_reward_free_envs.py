@@ -4,6 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3 import DDPG
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_checker import check_env
 
 import sb3_rfpg_envs  # noqa: F401
@@ -86,8 +87,27 @@ def test_cartpole_has_only_failures():
     assert (w, terminated, truncated, episode_return) == (0, False, True, 3.0) and not info["is_success"]
 
 
+class RecordSteps(BaseCallback):
+    """The w and the reward of every env step of a training run."""
+
+    def __init__(self):
+        super().__init__()
+        self.state_quantities: list[float] = []
+        self.rewards: list[float] = []
+
+    def _on_step(self) -> bool:
+        self.state_quantities += [info["state_quantity"] for info in self.locals["infos"]]
+        self.rewards += list(self.locals["rewards"])
+        return True
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_rfpg_and_ddpg_run(env_id):
-    env = gym.make(env_id)
-    RFPG("MlpPolicy", env, learning_starts=50, batch_size=16, policy_kwargs={"net_arch": [16]}, seed=0).learn(120)
-    DDPG("MlpPolicy", env, learning_starts=50, batch_size=16, policy_kwargs={"net_arch": [16]}, seed=0).learn(120)
+def test_rfpg_learns_from_w_and_ddpg_from_the_reward(env_id):
+    # RFPG stores the w that the env reports at each step, DDPG the env's own reward, which the wrapper passes through
+    kwargs = dict(learning_starts=50, batch_size=16, policy_kwargs={"net_arch": [16]}, seed=0)
+    for algorithm, stored in ((RFPG, "state_quantities"), (DDPG, "rewards")):
+        steps = RecordSteps()
+        model = algorithm("MlpPolicy", gym.make(env_id), **kwargs).learn(120, callback=steps)
+        buffer = model.replay_buffer
+        np.testing.assert_allclose(getattr(buffer, stored)[: buffer.pos, 0], getattr(steps, stored), rtol=1e-6)
+    assert set(steps.state_quantities) <= {-1.0, 0.0, 1.0}
