@@ -317,7 +317,8 @@ class RFPG(OffPolicyAlgorithm):
 
     def _standardize_unbounded(self) -> None:
         """The networks' standardisation of the unbounded coordinates, from the statistics of the observations so far."""
-        assert self.observation_statistics is not None
+        if self.observation_statistics is None:
+            return
         mean, var = self.observation_statistics.mean, self.observation_statistics.var
         if self.policy.goal_layout is not None:
             mean, var = self.policy.goal_layout.pool_goals(mean, var)
@@ -519,8 +520,7 @@ class RFPG(OffPolicyAlgorithm):
         self.policy.set_training_mode(True)
         self._update_learning_rate([network.optimizer for network in self.policy.trained_networks])
 
-        if self.observation_statistics is not None:
-            self._standardize_unbounded()
+        self._standardize_unbounded()
         prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
         if self._n_updates == 0 and self.predictor.delta_scale is not None:
             self._fit_delta_scale()
