@@ -1,8 +1,9 @@
 """The suite's command as ``make bench`` runs it: a run of one's own beside the committed one, and reports that rebuild."""
 
+import json
 import shutil
 import time
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -117,3 +118,20 @@ def test_time_left_at_the_rate_so_far():
     # A quarter of the steps in the time since start: three times as long again
     start = time.monotonic() - 60
     assert _time_left(25, 100, start) == "about 0:03:00 left"
+
+
+def test_committed_runs_copy_what_other_suites_finished(tmp_path, monkeypatch):
+    # With --committed and --algos, a run of another algorithm that another committed suite finished is copied for the
+    # report, though it is not selected
+    committed = tmp_path / "committed"
+    monkeypatch.setattr(cli, "RESULTS", committed)
+    monkeypatch.setattr(cli, "SUITES", {"smoke": suite.SUITES["smoke"], "other": suite.SUITES["smoke"]})
+    monkeypatch.setattr(cli, "execute", lambda *args: [])
+    monkeypatch.setattr(cli, "report", lambda *args: "")
+    monkeypatch.setattr(cli, "collect_records", lambda *args: {})  # the fake run has no logs to read
+    ddpg = next(run for run in suite.plan(suite.SUITES["smoke"]) if run.key == "ddpg")
+    finished = ddpg.folder(committed / "other")
+    finished.mkdir(parents=True)
+    (finished / "result.json").write_text(json.dumps({"run": asdict(ddpg)}))
+    cli.main(["--suite", "smoke", "--committed", "--algos", "rfpg"])
+    assert suite.is_done(ddpg, committed / "smoke")

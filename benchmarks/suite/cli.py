@@ -136,8 +136,9 @@ def main(argv: list[str] | None = None) -> None:
     if from_records:
         print(f"{len(from_records)} runs of the suite done before: their records stand for them (evaluations/)", flush=True)
     todo = [run for run in selected if run not in from_records]
-    if args.report_only:
-        # The report covers the runs that other suites have finished too: copied, as a run of the suite copies them
+    if others:
+        # The report covers the runs that other suites have finished too, also those that --algos leaves out: copied, as
+        # a run of the suite copies them
         copied = [run for run in runs if not is_done(run, output) and copy_finished(run, output, others)]
         if copied:
             print(f"{len(copied)} runs finished by other suites: copied from their identical runs", flush=True)

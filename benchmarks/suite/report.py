@@ -91,9 +91,13 @@ def aggregate_rows(results: Results, env_ids: list[str]) -> list[str]:
 
 
 def reference_key(results: Results) -> str | None:
-    """The RFPG that the others are compared with: RFPG's defaults where they ran, else the first RFPG config."""
+    """
+    The RFPG that the others are compared with: RFPG with no tuning argument (``rfpg_defaults``) where it ran, else the
+    suite's main RFPG config (``rfpg``), else its first RFPG config.
+    """
     keys = list(dict.fromkeys(key for key, _ in results))
-    return "rfpg" if "rfpg" in keys else next((key for key in keys if ALGORITHMS[key].algo == "rfpg"), None)
+    preferred = [key for key in ("rfpg_defaults", "rfpg") if key in keys]
+    return preferred[0] if preferred else next((key for key in keys if ALGORITHMS[key].algo == "rfpg"), None)
 
 
 def improvement_rows(results: Results, env_ids: list[str]) -> list[str]:
