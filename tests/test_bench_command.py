@@ -7,7 +7,6 @@ from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import benchmarks.suite.cli as cli
 from benchmarks import suite
@@ -90,7 +89,6 @@ def test_records_stand_for_runs_only_when_asked(tmp_path, monkeypatch):
     assert trained == []
 
 
-@pytest.mark.slow
 def test_bench_trains_afresh_and_leaves_the_committed_records(tmp_path, monkeypatch, capsys):
     committed, local = tmp_path / "committed", tmp_path / "local"
     monkeypatch.setattr(cli, "RESULTS", committed)

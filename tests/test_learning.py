@@ -1,17 +1,20 @@
 """Learning checks: RFPG must actually solve the lakes, with no reward.
 
 ``test_learns_the_lake`` is CI-sized (7,500 steps on the 4x4 lake): it fails if learning is broken.
-``test_learns_the_long_lake`` is the long-horizon check. On the 8x8 lake the start is about 50 steps from the goal; with
-the defaults (imagined value targets over ``horizon=5`` steps) seeds 0, 1 and 3 are at 100 % from 8,000 steps on, where
-one-step targets (``horizon=1``, the other defaults unchanged) are at 0 % up to 14,000 steps (seed 0 up to 16,000). The
-checks train 12,000 steps, half as many again as the defaults need, and take the majority of the three seeds, so that
-a floating-point trajectory of another CPU that learns a little later, or one seed's luck, decides neither.
+``test_learns_the_lake_from_unbounded_observations`` is the same lake in other units, with infinite bounds: the running
+standardisation of the observation must carry it.
+``test_learns_the_long_lake`` (slow) is the long-horizon check. On the 8x8 lake the start is about 50 steps from the
+goal; with the defaults (imagined value targets over ``horizon=5`` steps) seeds 0, 1 and 3 are at 100 % from 8,000
+steps on, where one-step targets (``horizon=1``, the other defaults unchanged) are at 0 % up to 14,000 steps (seed 0 up
+to 16,000). The checks train 12,000 steps, half as many again as the defaults need, and take the majority of the three
+seeds, so that a floating-point trajectory of another CPU that learns a little later, or one seed's luck, decides
+neither.
 ``test_relabelled_goals_learn_the_goal_lake_sooner`` is the goal-conditioned check: relabelled goals against none on the
 4x4 goal lake with random goals, paired by seed.
 ``test_held_random_actions_find_a_goal_that_random_steps_never_reach`` is the exploration check: an open lake whose goal
 a uniformly random action at every step almost never reaches, solved by the defaults' held random actions and by no
 run without them.
-The slow tests run the benchmark protocol on more seeds.
+The slow tests run the benchmark protocol on more seeds, the long lake, and the runs that show a check can fail.
 """
 
 from collections.abc import Callable, Sequence
@@ -80,6 +83,7 @@ def test_unstandardised_unbounded_observations_do_not_learn():
     assert unbounded_lake_success(Unstandardised) < 0.5
 
 
+@pytest.mark.slow
 def test_broken_value_propagation_does_not_learn():
     # The check above can fail: with gamma = 0 the value of the goal never reaches the start
     assert success_rate(train(seed=0, n_steps=3_000, gamma=0.0)) < 0.5
@@ -104,6 +108,7 @@ def long_lake_success(seed: int, **kwargs) -> float:
     return success_rate(train(seed=seed, n_steps=LONG_LAKE_STEPS, env_id=LAKE8, **kwargs), env_id=LAKE8)
 
 
+@pytest.mark.slow
 def test_learns_the_long_lake():
     assert holds_for_most(lambda seed: long_lake_success(seed) >= 0.8, LONG_LAKE_SEEDS)
 
@@ -178,6 +183,7 @@ def test_held_random_actions_find_a_goal_that_random_steps_never_reach():
     assert holds_for_most(lambda seed: open_lake_run(seed)[0] >= 0.8, OPEN_LAKE_SEEDS)
 
 
+@pytest.mark.slow
 def test_random_steps_never_finish_the_open_lake():
     # The check above can fail: with random_action_repeat=1 the all-random phase takes a new random action at every
     # step, which never gets to the goal, so no target is stored and G has nothing to climb (the paper's condition (2))

@@ -68,6 +68,7 @@ def parent_pid(pid: int) -> int:
     return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/cmdline").is_file(), reason="finds the runs' subprocesses in /proc")
 def test_killed_run_is_redone_alone_and_a_lost_worker_is_retried(tmp_path):
     # Both start at once: the first two of four runs on two CPUs
@@ -152,6 +153,7 @@ def _can_unshare() -> str | None:
     return None if probe.returncode == 0 else f"unshare -n -p fails here: {probe.stderr.decode().strip()}"
 
 
+@pytest.mark.slow
 def test_two_node_cluster_matches_a_local_run(tmp_path):
     if (reason := _can_unshare()) is not None:
         pytest.skip(reason)
