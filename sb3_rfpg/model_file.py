@@ -6,13 +6,19 @@ import pathlib
 import zipfile
 from typing import Any
 
+# The algorithm of this package that saves the policies of each of its modules
+ALGORITHMS = {"sb3_rfpg.policies": "RFPG", "sb3_rfpg.novelty": "NoveltyRFPG"}
 
-def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, Any] | None:
+
+def check_model_file(
+    path: str | pathlib.Path | io.BufferedIOBase, policy_module: str = "sb3_rfpg.policies"
+) -> dict[str, Any] | None:
     """
     Read the ``data`` member of a saved model and raise a ``ValueError`` that says what to do when it cannot be
-    an RFPG model: a damaged file, or a model of another algorithm. Reads the file only.
+    a model of the loading algorithm: a damaged file, or a model of another algorithm. Reads the file only.
 
     :param path: what ``RFPG.load`` was given
+    :param policy_module: the module of the loading algorithm's policies (``NoveltyRFPG``'s are in ``sb3_rfpg.novelty``)
     :return: the ``data`` member as JSON (its objects serialised), or None where SB3's load is left to say what is wrong
     """
     if isinstance(path, (str, pathlib.Path)):
@@ -51,4 +57,10 @@ def check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> dict[str, 
         else:
             hint = f"the model of another algorithm, whose policy comes from {module}: load it with that algorithm's load"
         raise ValueError(f"{name} is not an RFPG model. It holds {hint}.")
+    if module in ALGORITHMS and module != policy_module:
+        algorithm = ALGORITHMS[module]
+        raise ValueError(
+            f"{name} holds a model of {algorithm}, not of {ALGORITHMS.get(policy_module, 'RFPG')}: "
+            f"sb3_rfpg.{algorithm}.load reads it."
+        )
     return data

@@ -614,7 +614,7 @@ class RFPG(OffPolicyAlgorithm):
         force_reset: bool = True,
         **kwargs,
     ) -> SelfRFPG:
-        check_model_file(path)
+        check_model_file(path, cls.policy_aliases["MlpPolicy"].__module__)
         return super().load(
             path,
             env=env,

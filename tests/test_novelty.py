@@ -7,6 +7,7 @@ from helpers import ENV_ID, nested_equal
 from helpers import make_model as make_rfpg
 from stable_baselines3.common.logger import configure
 
+from sb3_rfpg import RFPG
 from sb3_rfpg.novelty import DisagreementNet, NoveltyNet, NoveltyPolicy, NoveltyRFPG
 
 make_model = partial(make_rfpg, algorithm=NoveltyRFPG)
@@ -144,3 +145,9 @@ def test_save_load_keeps_the_novelty_networks(tmp_path):
         assert nested_equal(saved["state"], restored["state"]), name
     loaded.set_env(model.get_env())
     loaded.learn(50)
+    # Each algorithm says which one reads the other's model
+    with pytest.raises(ValueError, match=r"a model of NoveltyRFPG, not of RFPG: sb3_rfpg.NoveltyRFPG.load reads it"):
+        RFPG.load(tmp_path / "novelty.zip")
+    make_rfpg(seed=0).save(tmp_path / "rfpg.zip")
+    with pytest.raises(ValueError, match=r"a model of RFPG, not of NoveltyRFPG: sb3_rfpg.RFPG.load reads it"):
+        NoveltyRFPG.load(tmp_path / "rfpg.zip")
