@@ -114,7 +114,7 @@ def bounded_coordinates(observation_space: spaces.Box) -> np.ndarray:
     return np.isfinite(low) & np.isfinite(high) & (high > low)
 
 
-def _box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+def box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     """
     Centre and half-width of each observation coordinate; (0, 1) where a bound is infinite, until
     ``RFPGPolicy.standardize_unbounded`` sets them from the observations' statistics.
@@ -143,7 +143,7 @@ class BoxNormalizeExtractor(BaseFeaturesExtractor):
     def __init__(self, observation_space: spaces.Box) -> None:
         check_box_observation_space(observation_space)
         super().__init__(observation_space, int(np.prod(observation_space.shape)))
-        centre, half_width = _box_bounds(observation_space)
+        centre, half_width = box_bounds(observation_space)
         self.register_buffer("centre", th.as_tensor(centre))
         self.register_buffer("half_width", th.as_tensor(half_width))
 

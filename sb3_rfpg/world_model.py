@@ -12,7 +12,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_rfpg.features import _box_bounds
+from sb3_rfpg.features import box_bounds
 
 
 class ObservationChangeModel(BaseModel):
@@ -44,7 +44,7 @@ class ObservationChangeModel(BaseModel):
             observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
         )
         self.obs_dim = int(np.prod(observation_space.shape))
-        _, half_width = _box_bounds(observation_space)
+        _, half_width = box_bounds(observation_space)
         self.register_buffer("half_width", th.as_tensor(half_width))
         mask = (
             np.ones(self.obs_dim, dtype=np.float32) if predicted_mask is None else np.asarray(predicted_mask, dtype=np.float32)
