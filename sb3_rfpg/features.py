@@ -131,8 +131,9 @@ def box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
 
 class BoxNormalizeExtractor(BaseFeaturesExtractor):
     """
-    Flattens a Box observation and maps it to [-1, 1] with the space's bounds, where they are finite
-    (coordinates with an infinite bound pass through unchanged).
+    Flattens a Box observation and maps it to [-1, 1] with the space's bounds, where they are finite; a coordinate
+    with an infinite bound is standardised once ``RFPGPolicy.standardize_unbounded`` has set its mean and standard
+    deviation (it passes through unchanged before), and clipped at ``CLIP_STANDARDIZED``.
 
     :param observation_space: a Box observation space
     """
