@@ -353,6 +353,14 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=10,
     ),
+    "defaults_lunar": Suite(
+        ("rfpg_defaults", "rfpg", "ddpg_env", "sac_env", "tqc_env"),
+        (LUNAR_LANDER,),
+        (0, 1, 2, 3, 4),
+        {LUNAR_LANDER: 100_000},
+        n_evaluations=10,
+        eval_episodes=10,
+    ),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(
         ("rfpg", "ddpg"),
