@@ -156,12 +156,17 @@ def best_target_rfpg():
     import torch as th
 
     from benchmarks.readings import AblatedRFPG
+    from sb3_rfpg.targets import outcome_bounded
 
     class BestTargetRFPG(AblatedRFPG):
-        def _imagined_targets(self, observations, residuals=None):
-            targets = super()._imagined_targets(observations, residuals)
-            _, sampled_values = self._best_sampled_actions(observations, self.value_net_target)
-            return th.maximum(targets, self.gamma * sampled_values)
+        def _value_targets(self, batch, residuals=None):
+            sampled = batch.sampled
+            targets = self.imagination.value_targets(sampled.observations, residuals)
+            _, sampled_values = self.imagination.best_sampled_actions(sampled.observations, self.value_net_target)
+            targets = th.maximum(targets, self.gamma * sampled_values)
+            if self.outcome_bound:
+                targets = outcome_bounded(targets, sampled.steps_to_outcome, sampled.outcomes, self.gamma)
+            return targets.clamp(-1.0, 1.0)
 
     return BestTargetRFPG
 

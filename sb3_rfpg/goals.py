@@ -174,6 +174,19 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
         )[0]
         return np.asarray(w, dtype=np.float32).reshape(len(achieved_goals))
 
+    def imagined_state_quantities(self, states: th.Tensor, env: VecNormalize | None = None) -> th.Tensor:
+        """
+        w of imagined flat goal-conditioned states from their achieved and desired goals (``compute_state_quantities``),
+        in the shape of ``states`` with one column.
+
+        :param env: the ``VecNormalize`` that normalised ``states``, if any: w is read in the env's own units
+        """
+        flat = states.reshape(-1, states.shape[-1]).cpu().numpy()
+        if env is not None:
+            flat = self.layout.flatten(cast(dict[str, np.ndarray], env.unnormalize_obs(self.layout.unflatten(flat))))
+        w = self.compute_state_quantities(flat[:, self.layout.achieved], flat[:, self.layout.desired])
+        return th.as_tensor(w, device=states.device).reshape(*states.shape[:-1], 1)
+
     def _complete_transitions(self) -> np.ndarray:
         """Flat indices ``pos * n_envs + env`` of the transitions of complete episodes."""
         upper = self.buffer_size if self.full else self.pos

@@ -238,15 +238,16 @@ class NoveltyRFPG(RFPG):
         self.novelty_net = self.policy.novelty_net
         self.novelty_value = self.policy.novelty_value
         self.novelty_value_target = self.policy.novelty_value_target
+        self.imagination.value_bonus = self._novelty_bonus
 
     def _novelty_weight(self) -> float:
         """beta of the novelty value: ``novelty_coef / (1 + n_targets / novelty_half_life)``."""
         n_targets = len(self.replay_buffer.target_indices())  # type: ignore[union-attr]
         return self.novelty_coef / (1.0 + n_targets / self.novelty_half_life)
 
-    def _action_values(self, predicted_next: th.Tensor, value_net: ValueNet) -> th.Tensor:
-        """G(p) + beta * U(p) at the predicted next states p = P(s, a), shape (batch, 1)."""
-        return super()._action_values(predicted_next, value_net) + self._novelty_weight() * self.novelty_value(predicted_next)
+    def _novelty_bonus(self, predicted_next: th.Tensor) -> th.Tensor:
+        """beta * U(p) at the predicted next states p = P(s, a), added to G(p) in what A maximises, shape (batch, 1)."""
+        return self._novelty_weight() * self.novelty_value(predicted_next)
 
     def _train_extension(self, sampled: StateQuantitySamples) -> None:
         """

@@ -5,6 +5,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel, BasePolicy
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.td3.policies import Actor
@@ -285,6 +286,13 @@ class RFPGPolicy(BasePolicy):
         actor = self.actor_target if deterministic and self.predict_with_target else self.actor
         return actor(observation)
 
+    def flatten_observations(self, observations: np.ndarray | dict[str, np.ndarray], n_envs: int) -> np.ndarray:
+        """One env step's observations as rows of the flat observation that the networks see, shape (n_envs, obs_dim)."""
+        if isinstance(observations, dict):
+            assert self.goal_layout is not None
+            return self.goal_layout.flatten(observations)
+        return np.asarray(observations).reshape(n_envs, -1)
+
     def describe_observations(self) -> str:
         """One line that says how the networks see the observation: the rule that each coordinate got."""
         n_unbounded = int(self.unbounded.sum())
@@ -302,18 +310,23 @@ class RFPGPolicy(BasePolicy):
         return "observations: " + "; ".join(parts)
 
     @th.no_grad()
-    def standardize_unbounded(self, mean: np.ndarray, std: np.ndarray) -> None:
+    def standardize_unbounded(self, statistics: RunningMeanStd) -> None:
         """
         Map each coordinate with an infinite bound to (s - mean) / std in every network's input, and measure its change
         in P's eq. 7 in units of std: the statistics of the observations seen so far (RFPG keeps them, as
-        ``VecNormalize`` does), where a bounded coordinate uses its bounds. No-op without such coordinates.
+        ``VecNormalize`` does), where a bounded coordinate uses its bounds. A goal-conditioned task's achieved and
+        desired goals share their pooled statistics. No-op without such coordinates.
 
-        :param mean: the mean of each coordinate of the flat observation, shape (obs_dim,)
-        :param std: their standard deviation, shape (obs_dim,); only the unbounded coordinates' entries are used
+        :param statistics: the running mean and variance of each coordinate of the flat observation, shape (obs_dim,);
+            only the unbounded coordinates' entries are used
         """
         mask = self.unbounded.to(self.device)
         if not mask.any():
             return
+        mean, var = statistics.mean, statistics.var
+        if self.goal_layout is not None:
+            mean, var = self.goal_layout.pool_goals(mean, var)
+        std = np.sqrt(var + 1e-8)
         centre = th.as_tensor(mean, dtype=th.float32, device=self.device)[mask]
         scale = th.as_tensor(std, dtype=th.float32, device=self.device)[mask]
         for module in self.modules():

@@ -1,6 +1,6 @@
 import io
 import pathlib
-from typing import Any, ClassVar, TypeVar, cast
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import torch as th
@@ -19,9 +19,10 @@ from torch.nn import functional as F
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
 from sb3_rfpg.features import check_observation_space, is_goal_space
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer
+from sb3_rfpg.imagination import Imagination
 from sb3_rfpg.model_file import check_model_file
 from sb3_rfpg.policies import Actor, MlpPolicy, MultiInputPolicy, RFPGPolicy, ValueNet
-from sb3_rfpg.targets import TrainingBatch, imagined_value, outcome_bounded
+from sb3_rfpg.targets import TrainingBatch, outcome_bounded
 from sb3_rfpg.world_model import PredictionNet
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
@@ -36,10 +37,8 @@ class RFPG(OffPolicyAlgorithm):
     -1 failure, 0 otherwise). The prediction network P(s, a) -> s' learns eq. 7, the state-value network G(s) eq. 5 and
     6, and the action network A(s) maximises G(P(s, A(s))) (eq. 4); A and G have soft-updated targets. Coordinates of
     the observation with an infinite bound are standardised by running statistics, the others mapped by their bounds.
-    The readings of the paper that RFPG always makes (``outcome_bound``, ``residual_noise``, ``explore_until_outcome``,
-    ``imagined_goal_w``, ``improvement_batch_size``, ``improvement_coef``) are class attributes that an ablation's
-    subclass switches off. ``docs/algorithm.md`` maps each equation and line of Algorithm 1 to this file, with the
-    measurement behind each default.
+    The readings of the paper that RFPG always makes are class attributes. ``docs/algorithm.md`` maps each equation and
+    line of Algorithm 1 to the code, with the measurement behind each default.
 
     :param policy: The policy model to use (MlpPolicy, MultiInputPolicy)
     :param env: The environment to learn from (if registered in Gym, can be str); it reports ``info["state_quantity"]``
@@ -146,16 +145,16 @@ class RFPG(OffPolicyAlgorithm):
                 f"RFPG learns from the state quantity, not the reward: replay_buffer_class must be a subclass of "
                 f"sb3_rfpg.StateQuantityReplayBuffer, got {replay_buffer_class.__name__}"
             )
-        if policy_delay < 1:
-            raise ValueError(f"policy_delay must be a positive number of gradient steps, got {policy_delay}")
-        if random_action_repeat < 1:
-            raise ValueError(f"random_action_repeat must be a positive number of steps, got {random_action_repeat}")
-        if target_batch_size < 0:
-            raise ValueError(f"target_batch_size must be a number of samples >= 0, got {target_batch_size}")
-        if horizon < 1:
-            raise ValueError(f"horizon must be a positive number of imagined steps, got {horizon}")
-        if actor_horizon < 1:
-            raise ValueError(f"actor_horizon must be a positive number of imagined steps, got {actor_horizon}")
+        # Numbers of steps (gradient, env or imagined) and of samples
+        for name, value, least in (
+            ("policy_delay", policy_delay, 1),
+            ("random_action_repeat", random_action_repeat, 1),
+            ("horizon", horizon, 1),
+            ("actor_horizon", actor_horizon, 1),
+            ("target_batch_size", target_batch_size, 0),
+        ):
+            if value < least:
+                raise ValueError(f"{name} must be an integer >= {least}, got {value}")
         super().__init__(
             policy,
             env,
@@ -223,23 +222,14 @@ class RFPG(OffPolicyAlgorithm):
                 "and a Box task another StateQuantityReplayBuffer: "
                 f"got {self.replay_buffer_class.__name__} for {type(self.observation_space).__name__} observations"
             )
-        if goal_task and self.replay_buffer is None:
-            # The buffer recomputes w of relabelled goals with the env (SB3's HerReplayBuffer takes it the same way)
-            self.replay_buffer = self.replay_buffer_class(  # type: ignore[call-arg]
-                self.buffer_size,
-                self.observation_space,
-                self.action_space,
-                env=self.env,
-                device=self.device,
-                n_envs=self.n_envs,
-                optimize_memory_usage=self.optimize_memory_usage,
-                **self.replay_buffer_kwargs,
-            )
-        # The policy says which actor predicts deterministic actions; the caller's policy_kwargs stay as given
-        policy_kwargs = self.policy_kwargs
+        # The policy says which actor predicts deterministic actions, and a goal buffer recomputes w of relabelled goals
+        # with the env (as SB3's HerReplayBuffer does); the caller's kwargs stay as given
+        policy_kwargs, buffer_kwargs = self.policy_kwargs, self.replay_buffer_kwargs
         self.policy_kwargs = {**policy_kwargs, "predict_with_target": self.predict_with_target}
+        if goal_task:
+            self.replay_buffer_kwargs = {**buffer_kwargs, "env": self.env}
         super()._setup_model()
-        self.policy_kwargs = policy_kwargs
+        self.policy_kwargs, self.replay_buffer_kwargs = policy_kwargs, buffer_kwargs
         self._create_aliases()
         # The statistics of the observations, from which the networks standardise the coordinates with an infinite bound
         # (a loaded model keeps its own)
@@ -257,6 +247,21 @@ class RFPG(OffPolicyAlgorithm):
         self.value_net = self.policy.value_net
         self.value_net_target = self.policy.value_net_target
         self.predictor = self.policy.predictor
+        goal_w = self.imagined_goal_w and isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer)
+        self.imagination = Imagination(
+            self.policy,
+            self.gamma,
+            self.horizon,
+            self.actor_horizon,
+            self.n_action_samples,
+            self.target_policy_noise,
+            self.target_noise_clip,
+            state_quantities=self._imagined_state_quantities if goal_w else None,
+        )
+
+    def _imagined_state_quantities(self, states: th.Tensor) -> th.Tensor:
+        """w of imagined goal-conditioned states, read by the replay buffer in the env's own units."""
+        return self.replay_buffer.imagined_state_quantities(states, env=self._vec_normalize_env)  # type: ignore[union-attr]
 
     def _exploration_rate(self) -> float:
         """epsilon of Algorithm 1 line 6: the schedule's, or 1 while no w != 0 is known (``explore_until_outcome``)."""
@@ -279,12 +284,7 @@ class RFPG(OffPolicyAlgorithm):
     ) -> None:
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
         if self.observation_statistics is not None:
-            layout = self.policy.goal_layout
-            if layout is not None:
-                flat = layout.flatten(cast(dict[str, np.ndarray], new_obs))
-            else:
-                flat = np.asarray(new_obs).reshape(len(dones), -1)
-            self.observation_statistics.update(flat)
+            self.observation_statistics.update(self.policy.flatten_observations(new_obs, len(dones)))
         if not self._outcome_known:
             self._outcome_known = bool((read_state_quantities(infos) != 0).any())
             # Relabelled goals make targets of every complete episode
@@ -315,21 +315,6 @@ class RFPG(OffPolicyAlgorithm):
             self._repeats_left[explore] -= 1
         return action, buffer_action
 
-    def _standardize_unbounded(self) -> None:
-        """The networks' standardisation of the unbounded coordinates, from the statistics of the observations so far."""
-        if self.observation_statistics is None:
-            return
-        mean, var = self.observation_statistics.mean, self.observation_statistics.var
-        if self.policy.goal_layout is not None:
-            mean, var = self.policy.goal_layout.pool_goals(mean, var)
-        self.policy.standardize_unbounded(mean, np.sqrt(var + 1e-8))
-
-    def _fit_delta_scale(self, n_transitions: int = 10_000) -> None:
-        """P's ``delta_scale``: each coordinate's standard deviation of s' - s over up to ``n_transitions`` stored ones."""
-        assert self.replay_buffer is not None
-        samples = self.replay_buffer.sample(min(self.replay_buffer.size(), n_transitions), env=self._vec_normalize_env)
-        self.predictor.fit_delta_scale(samples.observations, samples.next_observations)
-
     def _sample_batch(self, batch_size: int) -> "TrainingBatch":
         """
         Algorithm 1 line 8: ``batch_size`` samples (s, a, s', w) from the experience pool, followed by
@@ -352,106 +337,11 @@ class RFPG(OffPolicyAlgorithm):
         :param residuals: P's residuals on the batch, drawn from as imagined next states' noise (``residual_noise``)
         """
         sampled = batch.sampled
-        targets = self._imagined_targets(sampled.observations, residuals)
+        targets = self.imagination.value_targets(sampled.observations, residuals)
         if self.outcome_bound:
             targets = outcome_bounded(targets, sampled.steps_to_outcome, sampled.outcomes, self.gamma)
         # eq. 5: V(s) = gamma * V(next), bounded by the special states' values
         return targets.clamp(-1.0, 1.0)
-
-    def _target_actions(self, observations: th.Tensor) -> th.Tensor:
-        """A-target's action with clipped Gaussian noise (target policy smoothing), shape (batch, action_dim)."""
-        actions = self.actor_target(observations)
-        if self.target_policy_noise > 0:
-            noise = th.randn_like(actions) * self.target_policy_noise
-            actions = (actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
-        return actions
-
-    @staticmethod
-    def _draw(residuals: th.Tensor | None, n: int) -> th.Tensor | None:
-        """``n`` rows of ``residuals`` drawn with replacement (None: no noise)."""
-        if residuals is None:
-            return None
-        return residuals[th.randint(len(residuals), (n,), device=residuals.device)]
-
-    def _imagine(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
-        """
-        An imagined rollout of ``horizon`` steps from s_0 = s through P and A-target: s_{k+1} = P(s_k, A-target(s_k) +
-        clipped noise), plus a residual drawn from ``residuals`` (P's errors on a batch, in its normalised delta units) at
-        every step when they are given.
-
-        :return: the imagined states s_1 ... s_H stacked, shape (horizon, batch, *obs_shape), and Ŵ's probability
-            q_k that step k+1 ends the episode for k < H - 1, shape (horizon - 1, batch, 1)
-        """
-        obs, n = observations, len(observations)
-        imagined, end_probabilities = [], []
-        for _ in range(self.horizon - 1):
-            obs, end_probability = self.predictor.imagine(obs, self._target_actions(obs), self._draw(residuals, n))
-            imagined.append(obs)
-            end_probabilities.append(end_probability)
-        imagined.append(self.predictor(obs, self._target_actions(obs), self._draw(residuals, n)))
-        no_steps = th.zeros((0, n, 1), device=observations.device)
-        return th.stack(imagined), th.stack(end_probabilities) if end_probabilities else no_steps
-
-    def _imagined_targets(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> th.Tensor:
-        """eq. 5 unrolled ``horizon`` steps through P and A-target (``_imagine``, ``imagined_value``), shape (batch, 1)."""
-        states, end_probabilities = self._imagine(observations, residuals)
-        # G-target of every imagined state in one batched pass: (horizon, batch, 1)
-        values = self.value_net_target(states.flatten(end_dim=1)).min(dim=1, keepdim=True).values
-        values = values.reshape(self.horizon, -1, 1)
-        return self._imagined_value(states, values, end_probabilities)
-
-    def _imagined_value(self, states: th.Tensor, values: th.Tensor, end_probabilities: th.Tensor) -> th.Tensor:
-        """
-        ``imagined_value`` of an imagined rollout, shape (batch, 1). On a goal-conditioned task with
-        ``imagined_goal_w`` the imagined episode ends where the predicted achieved goal makes w != 0, and is worth that
-        w there.
-
-        :param states: the imagined states s_1 ... s_H, shape (H, batch, *obs_shape)
-        :param values: their values, shape (H, batch, 1)
-        :param end_probabilities: Ŵ's q_k for k < H - 1, shape (H - 1, batch, 1)
-        """
-        if self.imagined_goal_w and isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer):
-            w = self._imagined_state_quantities(states.detach())
-            reached = w != 0
-            values = th.where(reached, w, values)
-            end_probabilities = th.maximum(end_probabilities, reached[:-1].float())
-        return imagined_value(values, end_probabilities, self.gamma)
-
-    def _imagined_state_quantities(self, states: th.Tensor) -> th.Tensor:
-        """
-        w of imagined goal-conditioned states from their achieved and desired goals (the env's
-        ``compute_state_quantity``), in the shape of ``states`` with one column.
-        """
-        buffer = self.replay_buffer
-        assert isinstance(buffer, GoalStateQuantityReplayBuffer)
-        layout = buffer.layout
-        flat = states.reshape(-1, states.shape[-1]).cpu().numpy()
-        if self._vec_normalize_env is not None:
-            # compute_state_quantity reads goals in the env's own units
-            flat = layout.flatten(cast(dict[str, np.ndarray], self._vec_normalize_env.unnormalize_obs(layout.unflatten(flat))))
-        w = buffer.compute_state_quantities(flat[:, layout.achieved], flat[:, layout.desired])
-        return th.as_tensor(w, device=states.device).reshape(*states.shape[:-1], 1)
-
-    def _best_sampled_actions(self, observations: th.Tensor, value_net: ValueNet) -> tuple[th.Tensor, th.Tensor]:
-        """
-        The best of ``n_action_samples`` uniformly random actions under G(P(s, .)) (with ``actor_horizon`` > 1 the
-        rollout that takes the action and then follows A) and its value, shapes (batch, action_dim) and (batch, 1).
-        Must be called under ``th.no_grad()``.
-        """
-        batch_size, n_samples = observations.shape[0], self.n_action_samples
-        candidates = th.rand((batch_size, n_samples, get_action_dim(self.action_space)), device=self.device) * 2 - 1
-        if self.actor_horizon == 1:
-            values = self._action_values(self.predictor.predict_candidates(observations, candidates), value_net)
-        else:
-            repeated = observations.repeat_interleave(n_samples, dim=0)
-            values = self._policy_rollout_value(repeated, candidates.flatten(end_dim=1), value_net)
-        values = values.reshape(batch_size, n_samples)
-        best_values, best_idx = values.max(dim=1, keepdim=True)
-        return candidates[th.arange(batch_size), best_idx.squeeze(1)], best_values
-
-    def _action_values(self, predicted_next: th.Tensor, value_net: ValueNet) -> th.Tensor:
-        """What A maximises at the predicted next states p = P(s, a): G(p) (eq. 4), shape (batch, 1)."""
-        return value_net(predicted_next).min(dim=1, keepdim=True).values
 
     def _train_extension(self, sampled: StateQuantitySamples) -> None:
         """A subclass's own updates on the sampled transitions, after G's and before A's; RFPG has none."""
@@ -473,57 +363,31 @@ class RFPG(OffPolicyAlgorithm):
         G(P(s, .)) rates it higher.
         """
         policy_actions = self.actor(observations)
-        if self.actor_horizon == 1:
-            predicted_next = self.predictor(observations, policy_actions, self._draw(residuals, len(observations)))
-            action_values = self._action_values(predicted_next, self.value_net)
-        else:
-            action_values = self._policy_rollout_value(observations, policy_actions, self.value_net, residuals)
+        action_values = self.imagination.policy_value(observations, policy_actions, self.value_net, residuals)
         actor_loss = -action_values.mean()
         if self.n_action_samples > 0:
             n_improved = self.improvement_batch_size or len(observations)
             with th.no_grad():
-                improvement_actions, improvement_values = self._best_sampled_actions(observations[:n_improved], self.value_net)
+                improvement_actions, improvement_values = self.imagination.best_sampled_actions(
+                    observations[:n_improved], self.value_net
+                )
             better = (improvement_values > action_values[:n_improved].detach()).float()
             distances = ((policy_actions[:n_improved] - improvement_actions) ** 2).sum(dim=1, keepdim=True)
             actor_loss = actor_loss + self.improvement_coef * (better * distances).mean()
         return actor_loss
-
-    def _policy_rollout_value(
-        self, observations: th.Tensor, actions: th.Tensor, value_net: ValueNet, residuals: th.Tensor | None = None
-    ) -> th.Tensor:
-        """
-        eq. 4 over ``actor_horizon`` steps: the imagined value (``_imagined_value``) of the rollout that takes ``actions``
-        in s and then follows A, s_1 = P(s, a), s_{k+1} = P(s_k, A(s_k)) (plus drawn residuals), with the values of
-        ``_action_values``, shape (batch, 1). The gradient reaches A through every imagined state; Ŵ's end
-        probabilities are held fixed, so that A cannot gain by moving the imagined ends.
-
-        :param observations: s, shape (batch, *obs_shape)
-        :param actions: a, shape (batch, action_dim)
-        :param value_net: G, or G-target
-        """
-        obs, action, n = observations, actions, len(observations)
-        states, end_probabilities = [], []
-        for step in range(self.actor_horizon):
-            if step > 0:
-                action = self.actor(obs)
-            obs, end_probability = self.predictor.imagine(obs, action, self._draw(residuals, n))
-            states.append(obs)
-            # Ŵ is trained only with horizon > 1; without it no imagined step ends the episode
-            end_probabilities.append(end_probability.detach() if self.horizon > 1 else th.zeros_like(end_probability))
-        stacked = th.stack(states)
-        values = self._action_values(stacked.flatten(end_dim=1), value_net).reshape(self.actor_horizon, n, 1)
-        # q_k: the probability that s_{k+1} ends the episode, for k < H - 1 (the last state takes the rest)
-        return self._imagined_value(stacked, values, th.stack(end_probabilities[:-1]))
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # Switch to train mode (this affects batch norm / dropout)
         self.policy.set_training_mode(True)
         self._update_learning_rate([network.optimizer for network in self.policy.trained_networks])
 
-        self._standardize_unbounded()
-        prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
+        if self.observation_statistics is not None:
+            self.policy.standardize_unbounded(self.observation_statistics)
         if self._n_updates == 0 and self.predictor.delta_scale is not None:
-            self._fit_delta_scale()
+            # P's changes in units of their standard deviation over the first stored transitions
+            fitted = self.replay_buffer.sample(min(self.replay_buffer.size(), 10_000), env=self._vec_normalize_env)  # type: ignore[union-attr]
+            self.predictor.fit_delta_scale(fitted.observations, fitted.next_observations)
+        prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
             # Algorithm 1 line 8: n samples (s, a, s', w) from the experience pool, and the extra target transitions
@@ -615,15 +479,7 @@ class RFPG(OffPolicyAlgorithm):
         **kwargs,
     ) -> SelfRFPG:
         check_model_file(path, cls.policy_aliases["MlpPolicy"].__module__)
-        return super().load(
-            path,
-            env=env,
-            device=device,
-            custom_objects=custom_objects,
-            print_system_info=print_system_info,
-            force_reset=force_reset,
-            **kwargs,
-        )
+        return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         super().set_env(env, force_reset=force_reset)
@@ -636,7 +492,7 @@ class RFPG(OffPolicyAlgorithm):
             self.replay_buffer.set_env(self.env)
 
     def _excluded_save_params(self) -> list[str]:
-        networks = ["actor", "actor_target", "value_net", "value_net_target", "predictor"]
+        networks = ["actor", "actor_target", "value_net", "value_net_target", "predictor", "imagination"]
         return [*super()._excluded_save_params(), *networks]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:

@@ -203,19 +203,19 @@ def test_imagined_target_stops_where_the_predicted_goal_is_reached():
     model = hand_set_goal_model(imagined_goal_w=True)
     observations = th.tensor([[0.5, 0.5, 0.5, 0.5, 2.5, 0.5]])
     with th.no_grad():
-        states, _ = model._imagine(observations)
+        states, _ = model.imagination.rollout(observations)
         # P leaves the desired goal as it is
         assert th.all(states[..., 4:] == th.tensor([2.5, 0.5]))
-        assert model._imagined_targets(observations).item() == pytest.approx(0.25)
+        assert model.imagination.value_targets(observations).item() == pytest.approx(0.25)
         # Into the hole at (0.5, 3.5), three cells down: not seen by the goals (the hole is a failure of the observation),
         # so the target is G's bootstrap, not -1 * gamma^3
-        assert model._imagined_targets(th.tensor([[3.5, 3.5, 3.5, 3.5, 2.5, 0.5]])).item() != pytest.approx(-0.125)
+        assert model.imagination.value_targets(th.tensor([[3.5, 3.5, 3.5, 3.5, 2.5, 0.5]])).item() != pytest.approx(-0.125)
 
 
 def test_imagined_target_without_goal_w_reads_g():
     model = hand_set_goal_model(imagined_goal_w=False)
     with th.no_grad():
-        target = model._imagined_targets(th.tensor([[0.5, 0.5, 0.5, 0.5, 2.5, 0.5]])).item()
+        target = model.imagination.value_targets(th.tensor([[0.5, 0.5, 0.5, 0.5, 2.5, 0.5]])).item()
     # G is untrained, so its values are far from the reached goal's 1
     assert target != pytest.approx(0.25, abs=0.05)
 

@@ -63,8 +63,12 @@ def unbounded_lake(env: gym.Env) -> gym.Env:
     return TransformObservation(env, lambda obs: (100 * obs + 1000).astype(np.float32), space)
 
 
-def unbounded_lake_success(algorithm: type[RFPG] = RFPG) -> float:
-    model = algorithm("MlpPolicy", unbounded_lake(gym.make(LAKE4, start="random")), seed=0).learn(7_500)
+def unbounded_lake_success(standardized: bool = True) -> float:
+    model = RFPG("MlpPolicy", unbounded_lake(gym.make(LAKE4, start="random")), seed=0)
+    if not standardized:
+        # No statistics: the networks see the raw coordinates
+        model.observation_statistics = None
+    model.learn(7_500)
     return success_rate(model, env=unbounded_lake(gym.make(LAKE4)))
 
 
@@ -76,11 +80,7 @@ def test_learns_the_lake_from_unbounded_observations():
 @pytest.mark.slow
 def test_unstandardised_unbounded_observations_do_not_learn():
     # The check above can fail: the raw positions, 1000 to 1400, leave seed 0 at 0 %
-    class Unstandardised(RFPG):
-        def _standardize_unbounded(self) -> None:
-            pass
-
-    assert unbounded_lake_success(Unstandardised) < 0.5
+    assert unbounded_lake_success(standardized=False) < 0.5
 
 
 @pytest.mark.slow

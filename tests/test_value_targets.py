@@ -6,6 +6,7 @@ from torch.nn.utils import parameters_to_vector
 
 from sb3_rfpg import RFPG, StateQuantitySamples
 from sb3_rfpg.features import BoxNormalizeExtractor
+from sb3_rfpg.imagination import draw_residuals
 from sb3_rfpg.targets import TrainingBatch, imagined_value, outcome_bounded
 
 
@@ -61,7 +62,7 @@ def test_imagine_follows_the_prediction_network(horizon):
     model = hand_set_model(horizon, delta=(0.5, 0.0), special_logit=0.0)
     observations = th.tensor([[0.5, 0.5], [1.5, 2.5]])
     with th.no_grad():
-        states, end_probabilities = model._imagine(observations)
+        states, end_probabilities = model.imagination.rollout(observations)
     steps = th.arange(1, horizon + 1, dtype=th.float32).reshape(-1, 1, 1)
     # One cell to the right per step, clipped to the lake's edge at 4
     expected = (observations + steps * th.tensor([1.0, 0.0])).clamp(max=4.0)
@@ -85,18 +86,18 @@ def test_imagine_adds_drawn_residuals(horizon, residual, expected_x):
     # Every imagined step draws a residual from the ones given; with a single one, every draw is that one
     model = hand_set_model(horizon, delta=(0.5, 0.0), special_logit=0.0)
     with th.no_grad():
-        states, _ = model._imagine(th.tensor([[0.5, 0.5]]), th.tensor([[residual, 0.0]]))
+        states, _ = model.imagination.rollout(th.tensor([[0.5, 0.5]]), th.tensor([[residual, 0.0]]))
     assert states[-1, 0].tolist() == pytest.approx([expected_x, 0.5])
 
 
 def test_residual_draws_are_rows_of_the_batch():
     residuals = th.arange(10.0).reshape(5, 2)
-    draws = RFPG._draw(residuals, 1000)
+    draws = draw_residuals(residuals, 1000)
     assert draws.shape == (1000, 2)
     # Each draw is one of the rows, and every row is drawn
     rows = {tuple(row.tolist()) for row in draws}
     assert rows == {tuple(row.tolist()) for row in residuals}
-    assert RFPG._draw(None, 3) is None
+    assert draw_residuals(None, 3) is None
 
 
 def test_residual_noise_changes_the_update():
@@ -188,16 +189,16 @@ def test_special_state_model_learns_the_lake():
 def test_policy_rollout_value_follows_the_action_network_through_p():
     # P moves x one cell right per step and ends each step with probability 0.5; G rates a state x / 10
     model = hand_set_model(horizon=3, delta=(0.5, 0.0), special_logit=0.0)
-    model.actor_horizon = 3
-    model._action_values = lambda states, value_net: states[:, :1] / 10
-    value = model._policy_rollout_value(th.tensor([[0.5, 0.5]]), th.zeros((1, 2)), model.value_net)
+    model.imagination.actor_horizon = 3
+    model.imagination.action_values = lambda states, value_net: states[:, :1] / 10
+    value = model.imagination.policy_value(th.tensor([[0.5, 0.5]]), th.zeros((1, 2)), model.value_net)
     # s_1, s_2, s_3 at x = 1.5, 2.5, 3.5; the episode ends at s_1 with 0.5, at s_2 with 0.25, lasts to s_3 with 0.25
     gamma = model.gamma
     expected = gamma * 0.5 * 0.15 + gamma**2 * 0.25 * 0.25 + gamma**3 * 0.25 * 0.35
     assert value.item() == pytest.approx(expected, rel=1e-5)
     # The policy-improvement term ranks its sampled actions by the same rollout value
     with th.no_grad():
-        _, sampled_values = model._best_sampled_actions(th.tensor([[0.5, 0.5]]), model.value_net)
+        _, sampled_values = model.imagination.best_sampled_actions(th.tensor([[0.5, 0.5]]), model.value_net)
     assert sampled_values.item() == pytest.approx(expected, rel=1e-5)
 
 
@@ -205,14 +206,14 @@ def test_policy_rollout_value_ends_where_p_predicts_an_end():
     # An imagined step one cell right that ends the episode when it reaches x >= 2.5: from x = 0.5 the rollout goes
     # through s_1 at 1.5 (no end) and ends at s_2 at 2.5, worth gamma^2 * G(s_2), whatever s_3 is worth
     model = make_model(horizon=3, actor_horizon=3, seed=0)
-    model._action_values = lambda states, value_net: states[:, :1] / 10
+    model.imagination.action_values = lambda states, value_net: states[:, :1] / 10
 
     def imagine(obs, actions, noise=None):
         next_obs = obs + th.tensor([1.0, 0.0])
         return next_obs, (next_obs[:, :1] >= 2.5).float()
 
     model.predictor.imagine = imagine
-    value = model._policy_rollout_value(th.tensor([[0.5, 0.5]]), th.zeros((1, 2)), model.value_net)
+    value = model.imagination.policy_value(th.tensor([[0.5, 0.5]]), th.zeros((1, 2)), model.value_net)
     assert value.item() == pytest.approx(model.gamma**2 * 0.25, rel=1e-5)
 
 
@@ -234,7 +235,8 @@ def test_actor_horizon_one_is_eq_4(actor_horizon):
     model.learn(150)
     observations = th.as_tensor(model.replay_buffer.observations[:32, 0], device=model.device)
     with th.no_grad():
-        one_step = -model._action_values(model.predictor(observations, model.actor(observations)), model.value_net).mean()
+        predicted_next = model.predictor(observations, model.actor(observations))
+        one_step = -model.imagination.action_values(predicted_next, model.value_net).mean()
         loss = model._actor_loss(observations)
     # The residual draws are off (no residuals given), so eq. 4 is exactly -G(P(s, A(s)))
     assert (loss.item() == pytest.approx(one_step.item())) == (actor_horizon == 1)
