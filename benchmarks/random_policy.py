@@ -18,10 +18,11 @@ import gymnasium as gym
 import numpy as np
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
+from sb3_rfpg_envs.continuous_frozen_lake import OPEN_MAP
 
 ENV_IDS = ("ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0")
-# A 6x6 lake with no holes: the start in one corner, the goal in the other, 150 steps per episode
-OPEN_LAKE = {"desc": ["SFFFFF", "FFFFFF", "FFFFFF", "FFFFFF", "FFFFFF", "FFFFFG"], "max_episode_steps": 150}
+# The open lake with 150 steps per episode
+OPEN_LAKE = {"desc": OPEN_MAP, "max_episode_steps": 150}
 # The longest that RFPG's default all-random phase holds a random action (random_action_repeat)
 HELD_STEPS = 100
 

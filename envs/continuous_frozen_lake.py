@@ -19,6 +19,9 @@ REWARDS = ("sparse", "shaped", "goal_distance", "potential")
 # Sub-cells per cell of the grid on which the geodesic distance to the goal is computed (reward="potential")
 _POTENTIAL_RESOLUTION = 8
 _GRID_COLOUR = (120, 140, 170)
+# A 6x6 lake with no holes, the start in one corner and the goal in the other: its goal is out of reach of a random walk
+# of single steps within 150 steps
+OPEN_MAP = ["SFFFFF", "FFFFFF", "FFFFFF", "FFFFFF", "FFFFFF", "FFFFFG"]
 
 
 def _load_map(desc: Sequence[str] | None, map_name: str | None, size: int, p: float, map_seed: int | None) -> np.ndarray:

@@ -1,10 +1,8 @@
 import inspect
 
-import yaml
 from helpers import ENV_ID
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from benchmarks.zoo import HYPERPARAMS
 from sb3_rfpg import RFPG, RFPGPolicy, paper_hyperparams
 
 # Set by RFPG itself, not forwarded
@@ -78,15 +76,3 @@ def test_paper_preset_is_algorithm_1():
     # The networks see the normalised observation alone: no Fourier features
     assert model.actor.features_extractor.features_dim == 2
     model.learn(150)
-
-
-def test_paper_config_is_the_paper_preset():
-    config = yaml.safe_load((HYPERPARAMS / "rfpg_paper.yml").read_text())
-    expected = paper_hyperparams()
-    for env_id, hyperparams in config.items():
-        policy_kwargs = eval(hyperparams["policy_kwargs"])
-        assert policy_kwargs.pop("net_arch") == [64, 64], env_id
-        assert policy_kwargs == expected["policy_kwargs"], env_id
-        assert {key: hyperparams[key] for key in expected if key != "policy_kwargs"} == {
-            key: value for key, value in expected.items() if key != "policy_kwargs"
-        }, env_id

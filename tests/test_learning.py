@@ -26,9 +26,9 @@ from gymnasium import spaces
 from gymnasium.wrappers import TransformObservation
 
 import sb3_rfpg_envs  # noqa: F401
-from benchmarks.random_policy import OPEN_LAKE
 from sb3_rfpg import RFPG
 from sb3_rfpg.novelty import NoveltyRFPG
+from sb3_rfpg_envs.continuous_frozen_lake import OPEN_MAP
 
 LAKE4, LAKE8 = "ContinuousFrozenLake-v0", "ContinuousFrozenLake8x8-v0"
 
@@ -162,6 +162,7 @@ def test_relabelled_goals_learn_the_goal_lake_sooner():
     assert with_relabelling >= without + 0.15, (with_relabelling, without)
 
 
+OPEN_LAKE = {"desc": OPEN_MAP, "max_episode_steps": 150}
 OPEN_LAKE_SEEDS = (0, 1, 2)
 OPEN_LAKE_STEPS = 7_000
 

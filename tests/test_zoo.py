@@ -288,3 +288,15 @@ def test_goal_configs(config):
             assert eval(entry["replay_buffer_kwargs"]) == {"goal_selection_strategy": "future", "n_sampled_goal": 4}
             # The zoo's success rate reads info["is_success"], which PointMaze calls "success"
             assert (wrapper == "benchmarks.goal_envs.IsSuccessInfoWrapper") == maze
+
+
+def test_paper_config_is_the_paper_preset():
+    config = yaml.safe_load((HYPERPARAMS / "rfpg_paper.yml").read_text())
+    expected = paper_hyperparams()
+    for env_id, hyperparams in config.items():
+        policy_kwargs = eval(hyperparams["policy_kwargs"])
+        assert policy_kwargs.pop("net_arch") == [64, 64], env_id
+        assert policy_kwargs == expected["policy_kwargs"], env_id
+        assert {key: hyperparams[key] for key in expected if key != "policy_kwargs"} == {
+            key: value for key, value in expected.items() if key != "policy_kwargs"
+        }, env_id
