@@ -9,7 +9,7 @@ JOBS ?= 2
 # pytest-xdist workers for the tests: one per CPU (each test uses one torch thread)
 TEST_JOBS ?= auto
 
-.PHONY: test test-all lint format type bench docs clean
+.PHONY: test test-all lint format type bench docs dist clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -48,5 +48,11 @@ $(VENV)/.docs-installed: pyproject.toml | $(VENV)/.installed
 docs: $(VENV)/.docs-installed
 	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
+# The wheel and the sdist in dist/, and the wheel installed into a fresh venv, where both packages must import
+dist: $(VENV)/.installed
+	rm -rf dist
+	$(BIN)/python -m build --no-isolation --outdir dist .
+	VENV=$(VENV) bash .ci/check-wheel
+
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .mypy_cache
+	rm -rf $(VENV) build dist *.egg-info .pytest_cache .ruff_cache .mypy_cache
