@@ -9,8 +9,8 @@ steps on, where one-step targets (``horizon=1``, the other defaults unchanged) a
 to 16,000). The checks train 12,000 steps, half as many again as the defaults need, and take the majority of the three
 seeds, so that a floating-point trajectory of another CPU that learns a little later, or one seed's luck, decides
 neither.
-``test_relabelled_goals_learn_the_goal_lake_sooner`` is the goal-conditioned check: relabelled goals against none on the
-4x4 goal lake with random goals, paired by seed.
+``test_relabelled_goals_learn_the_goal_lake`` is the goal-conditioned check: relabelled goals on the 4x4 goal lake with
+random goals, on a majority of three seeds; without relabelling (slow) the same seeds stay below the threshold.
 ``test_held_random_actions_find_a_goal_that_random_steps_never_reach`` is the exploration check: an open lake whose goal
 a uniformly random action at every step almost never reaches, solved by the defaults' held random actions and by no
 run without them.
@@ -144,22 +144,27 @@ def test_learns_the_long_lake_benchmark_protocol(seed):
 
 
 GOAL_LAKE_SEEDS = (0, 1, 2)
+GOAL_LAKE_STEPS = 6_000
 
 
-def goal_lake_success(seed: int, n_steps: int = 5_000, n_episodes: int = 30, **kwargs) -> float:
+def goal_lake_success(seed: int, n_steps: int = GOAL_LAKE_STEPS, n_episodes: int = 30, **kwargs) -> float:
     """Success on the 4x4 goal lake with a random goal (a frozen cell) per episode, from the fixed start."""
     env = gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random")
     model = RFPG("MultiInputPolicy", env, seed=seed, **kwargs).learn(n_steps)
     return success_rate(model, "ContinuousFrozenLakeGoal-v0", n_episodes, first_seed=10_000, goal="random")
 
 
-def test_relabelled_goals_learn_the_goal_lake_sooner():
-    # At 5,000 steps relabelling is ahead on average over the three seeds (49 against 26 % on an AMD EPYC), though by
-    # less than 15 points on some seeds and CPUs (seed 0: 63 against 37 % on one CPU, 43 against 37 % on that one), so
-    # the check compares the means; it fails where relabelling does nothing (n_sampled_goal=0 on both sides)
-    with_relabelling = np.mean([goal_lake_success(seed) for seed in GOAL_LAKE_SEEDS])
-    without = np.mean([goal_lake_success(seed, replay_buffer_kwargs=dict(n_sampled_goal=0)) for seed in GOAL_LAKE_SEEDS])
-    assert with_relabelling >= without + 0.15, (with_relabelling, without)
+def test_relabelled_goals_learn_the_goal_lake():
+    # With relabelled goals seeds 0 and 1 rise from 4,000 steps on and are at 77 % at 6,000
+    assert holds_for_most(lambda seed: goal_lake_success(seed) >= 0.6, GOAL_LAKE_SEEDS)
+
+
+@pytest.mark.slow
+def test_goal_lake_without_relabelling_is_behind():
+    # The check above can fail: without relabelling (only the desired goals of the episodes) seed 0 is at 47 % and
+    # seed 1 at 23 % at 6,000 steps
+    no_relabelling = dict(replay_buffer_kwargs=dict(n_sampled_goal=0))
+    assert holds_for_most(lambda seed: goal_lake_success(seed, **no_relabelling) < 0.6, GOAL_LAKE_SEEDS)
 
 
 OPEN_LAKE = {"desc": OPEN_MAP, "max_episode_steps": 150}
