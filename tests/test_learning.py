@@ -155,14 +155,14 @@ def goal_lake_success(seed: int, n_steps: int = GOAL_LAKE_STEPS, n_episodes: int
 
 
 def test_relabelled_goals_learn_the_goal_lake():
-    # With relabelled goals seeds 0 and 1 rise from 4,000 steps on and are at 77 % at 6,000
+    # With relabelled goals seeds 0, 1 and 2 rise from 4,000 steps on and are at 77, 77 and 80 % at 6,000
     assert holds_for_most(lambda seed: goal_lake_success(seed) >= 0.6, GOAL_LAKE_SEEDS)
 
 
 @pytest.mark.slow
 def test_goal_lake_without_relabelling_is_behind():
-    # The check above can fail: without relabelling (only the desired goals of the episodes) seed 0 is at 47 % and
-    # seed 1 at 23 % at 6,000 steps
+    # The check above can fail: without relabelling (only the desired goals of the episodes) seeds 0, 1 and 2 are at 47,
+    # 23 and 37 % at 6,000 steps
     no_relabelling = dict(replay_buffer_kwargs=dict(n_sampled_goal=0))
     assert holds_for_most(lambda seed: goal_lake_success(seed, **no_relabelling) < 0.6, GOAL_LAKE_SEEDS)
 
