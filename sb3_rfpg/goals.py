@@ -5,11 +5,12 @@ from typing import Any, cast
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from stable_baselines3.her.goal_selection_strategy import KEY_TO_GOAL_STRATEGY, GoalSelectionStrategy
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples
-from sb3_rfpg.features import GoalLayout
+from sb3_rfpg.features import GoalLayout, is_goal_space
 
 STATE_QUANTITY_METHOD = "compute_state_quantity"
 
@@ -296,3 +297,24 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
             np.where(found, w[rows, first], 0.0).astype(np.float32).reshape(-1, 1),
         )
         return StateQuantitySamples(*tuple(map(self.to_torch, data)))
+
+
+def replay_buffer_class_for(
+    observation_space: spaces.Space, replay_buffer_class: type[ReplayBuffer] | None
+) -> type[ReplayBuffer]:
+    """
+    The replay buffer class of a task: ``replay_buffer_class`` where it suits the observations, else the default
+    (``GoalStateQuantityReplayBuffer`` for a goal-conditioned task, ``StateQuantityReplayBuffer`` for a Box task).
+
+    :raises ValueError: if the given class does not suit the observations, with the kind that does
+    """
+    goal_task = is_goal_space(observation_space)
+    if replay_buffer_class is None:
+        return GoalStateQuantityReplayBuffer if goal_task else StateQuantityReplayBuffer
+    if goal_task != issubclass(replay_buffer_class, GoalStateQuantityReplayBuffer):
+        raise ValueError(
+            "A goal-conditioned task (Dict observations) needs a subclass of sb3_rfpg.GoalStateQuantityReplayBuffer, "
+            "and a Box task another StateQuantityReplayBuffer: "
+            f"got {replay_buffer_class.__name__} for {type(observation_space).__name__} observations"
+        )
+    return replay_buffer_class

@@ -1,4 +1,5 @@
 import itertools
+from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
@@ -183,6 +184,8 @@ class RFPGPolicy(BasePolicy):
         self.standardize_deltas = standardize_deltas
         # The flat vector that the networks see, from a goal env's Dict
         self.goal_layout = GoalLayout(observation_space) if isinstance(observation_space, spaces.Dict) else None
+        # Replaces the desired goal of flat goal-conditioned observations before a deterministic action (RFPG's waypoints)
+        self.goal_planner: Callable[[th.Tensor], th.Tensor] | None = None
         flat_space = observation_space if self.goal_layout is None else self.goal_layout.flat_space
         # The space the networks normalise with and the prediction network clips to
         self.network_observation_space = flat_space
@@ -283,6 +286,8 @@ class RFPGPolicy(BasePolicy):
         if isinstance(observation, dict):
             assert self.goal_layout is not None
             observation = self.goal_layout.flatten(observation)
+            if deterministic and self.goal_planner is not None:
+                observation = self.goal_planner(observation)
         actor = self.actor_target if deterministic and self.predict_with_target else self.actor
         return actor(observation)
 

@@ -9,7 +9,6 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, polyak_update
@@ -17,12 +16,14 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
+from sb3_rfpg.exploration import HeldRandomActions
 from sb3_rfpg.features import check_observation_space, is_goal_space
-from sb3_rfpg.goals import GoalStateQuantityReplayBuffer
+from sb3_rfpg.goals import GoalStateQuantityReplayBuffer, replay_buffer_class_for
 from sb3_rfpg.imagination import Imagination
 from sb3_rfpg.model_file import check_model_file
 from sb3_rfpg.policies import Actor, MlpPolicy, MultiInputPolicy, RFPGPolicy, ValueNet
 from sb3_rfpg.targets import TrainingBatch, outcome_bounded
+from sb3_rfpg.waypoints import WaypointPlanner
 from sb3_rfpg.world_model import PredictionNet
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
@@ -74,6 +75,9 @@ class RFPG(OffPolicyAlgorithm):
         average of A; for tasks where successive updates of A swing between success and failure
     :param target_batch_size: number of transitions into a target state (w = +1) added to each batch, so that eq. 6
         and Ŵ see the rarest states at every step; 0 disables it
+    :param waypoints: on a goal-conditioned task, deterministic actions towards a far goal head for a waypoint on the
+        shortest path through a graph over stored states, whose edges G measures (``sb3_rfpg.waypoints``); for goals
+        that lie further than a value propagates, such as the far side of a maze
     :param replay_buffer_class: Replay buffer class to use, a ``StateQuantityReplayBuffer`` (the default for Box
         observations) or, for a goal-conditioned task, a ``GoalStateQuantityReplayBuffer`` (which relabels goals)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -129,6 +133,7 @@ class RFPG(OffPolicyAlgorithm):
         predict_with_target: bool = False,
         target_batch_size: int = 16,
         random_action_repeat: int = 100,
+        waypoints: bool = False,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -190,12 +195,12 @@ class RFPG(OffPolicyAlgorithm):
         self.predict_with_target = predict_with_target
         self.target_batch_size = target_batch_size
         self.random_action_repeat = random_action_repeat
+        self.waypoints = waypoints
+        # The waypoint planner's nodes, saved with the model (its graph is built again from the loaded G)
+        self._waypoint_nodes: np.ndarray | None = None
         self.observation_statistics: RunningMeanStd | None = None
         # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
         self._outcome_known = False
-        # The random action each env holds, and for how many more steps
-        self._repeats_left = np.zeros(0, dtype=np.int64)
-        self._repeated_action = np.zeros(0)
 
         if _init_setup_model:
             self._setup_model()
@@ -214,14 +219,9 @@ class RFPG(OffPolicyAlgorithm):
             bounds = (-vec_normalize.clip_obs, vec_normalize.clip_obs)
             self.policy_kwargs = {"observation_bounds": bounds, **self.policy_kwargs}
         goal_task = is_goal_space(self.observation_space)
-        if self.replay_buffer_class is None:
-            self.replay_buffer_class = GoalStateQuantityReplayBuffer if goal_task else StateQuantityReplayBuffer
-        if goal_task != issubclass(self.replay_buffer_class, GoalStateQuantityReplayBuffer):
-            raise ValueError(
-                "A goal-conditioned task (Dict observations) needs a subclass of sb3_rfpg.GoalStateQuantityReplayBuffer, "
-                "and a Box task another StateQuantityReplayBuffer: "
-                f"got {self.replay_buffer_class.__name__} for {type(self.observation_space).__name__} observations"
-            )
+        if self.waypoints and not goal_task:
+            raise ValueError("waypoints=True plans towards goals: it needs a goal-conditioned task (Dict observations)")
+        self.replay_buffer_class = replay_buffer_class_for(self.observation_space, self.replay_buffer_class)
         # The policy says which actor predicts deterministic actions, and a goal buffer recomputes w of relabelled goals
         # with the env (as SB3's HerReplayBuffer does); the caller's kwargs stay as given
         policy_kwargs, buffer_kwargs = self.policy_kwargs, self.replay_buffer_kwargs
@@ -239,6 +239,7 @@ class RFPG(OffPolicyAlgorithm):
         if self.verbose >= 1:
             print(f"RFPG: {self.policy.describe_observations()}")
         self.exploration_schedule = FloatSchedule(self.exploration_rate)
+        self._random_actions = HeldRandomActions(self.action_space, self.random_action_repeat)  # type: ignore[arg-type]
         self.current_exploration_rate = self._exploration_rate()
 
     def _create_aliases(self) -> None:
@@ -258,6 +259,11 @@ class RFPG(OffPolicyAlgorithm):
             self.target_noise_clip,
             state_quantities=self._imagined_state_quantities if goal_w else None,
         )
+        self.planner = WaypointPlanner(self.policy, self.gamma) if self.waypoints else None
+        if self.planner is not None:
+            self.policy.goal_planner = self.planner.retarget
+            if self._waypoint_nodes is not None:
+                self.planner.set_nodes(th.as_tensor(self._waypoint_nodes, device=self.device))
 
     def _imagined_state_quantities(self, states: th.Tensor) -> th.Tensor:
         """w of imagined goal-conditioned states, read by the replay buffer in the env's own units."""
@@ -297,22 +303,12 @@ class RFPG(OffPolicyAlgorithm):
         action_noise: ActionNoise | None = None,
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
-        # Algorithm 1 line 6: epsilon-greedy. With probability epsilon, a uniformly random action per env, held for
-        # a duration drawn from a zeta distribution up to random_action_repeat steps (1: every step, plain epsilon-greedy)
+        # Algorithm 1 line 6: epsilon-greedy, each random action held for up to random_action_repeat steps
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-        if len(self._repeats_left) != n_envs:
-            self._repeats_left = np.zeros(n_envs, dtype=np.int64)
-            self._repeated_action = np.zeros((n_envs, get_action_dim(self.action_space)), dtype=self.action_space.dtype)
-        start = (self._repeats_left == 0) & (np.random.random(n_envs) < self.current_exploration_rate)
-        if start.any():
-            self._repeated_action[start] = np.array([self.action_space.sample() for _ in range(int(start.sum()))])
-            durations = np.random.zipf(2.0, size=int(start.sum())) if self.random_action_repeat > 1 else 1
-            self._repeats_left[start] = np.minimum(durations, self.random_action_repeat)
-        explore = self._repeats_left > 0
+        explore, random_actions = self._random_actions.sample(n_envs, self.current_exploration_rate)
         if explore.any():
-            action = np.where(explore[:, None], self._repeated_action, action)
-            buffer_action = np.where(explore[:, None], self.policy.scale_action(self._repeated_action), buffer_action)
-            self._repeats_left[explore] -= 1
+            action = np.where(explore[:, None], random_actions, action)
+            buffer_action = np.where(explore[:, None], self.policy.scale_action(random_actions), buffer_action)
         return action, buffer_action
 
     def _sample_batch(self, batch_size: int) -> "TrainingBatch":
@@ -441,6 +437,9 @@ class RFPG(OffPolicyAlgorithm):
                 polyak_update(self.value_net.parameters(), self.value_net_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
+        if self.planner is not None:
+            # G has changed: the graph is stale, and now and then the nodes are drawn again from the stored states
+            self._waypoint_nodes = self.planner.update(self.replay_buffer, self._vec_normalize_env)  # type: ignore[arg-type]
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/prediction_loss", np.mean(prediction_losses))
         self.logger.record("train/value_loss", np.mean(value_losses))
@@ -492,7 +491,7 @@ class RFPG(OffPolicyAlgorithm):
             self.replay_buffer.set_env(self.env)
 
     def _excluded_save_params(self) -> list[str]:
-        networks = ["actor", "actor_target", "value_net", "value_net_target", "predictor", "imagination"]
+        networks = ["actor", "actor_target", "value_net", "value_net_target", "predictor", "imagination", "planner"]
         return [*super()._excluded_save_params(), *networks]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:

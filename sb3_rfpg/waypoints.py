@@ -9,7 +9,16 @@ Under eq. 5 a target d steps away is worth gamma^d, so a value V in (0, 1] stand
 import math
 from typing import NamedTuple
 
+import numpy as np
 import torch as th
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.vec_env import VecNormalize
+
+from sb3_rfpg.policies import RFPGPolicy
+
+# After how many of RFPG's train() calls (5,000 env steps by default) the planner's nodes are drawn again from the
+# stored states
+WAYPOINT_NODES_EVERY = 2_500
 
 
 def steps_from_values(values: th.Tensor, gamma: float) -> th.Tensor:
@@ -78,23 +87,141 @@ class WaypointGraph:
             path.append(int(self.next_hops[path[-1], end]))
         return path
 
-    def next_waypoints(self, to_nodes: th.Tensor, from_nodes: th.Tensor, direct: th.Tensor) -> Waypoints:
+    def next_waypoints(self, to_nodes: th.Tensor, from_nodes: th.Tensor, direct: th.Tensor, min_distance: float) -> Waypoints:
         """
-        The first node of the shortest path from each state to its goal through the graph, or none where the goal is
-        within ``max_edge`` steps or no path through the graph is shorter.
+        For each state, the waypoint on the shortest path through the graph to its goal: the node of the path nearest
+        its end that is still within ``max_edge`` steps of the state. None where the goal is within ``min_distance``
+        steps, or where no path through the graph is shorter than the direct distance.
 
         :param to_nodes: the steps from each state to each node, shape (batch, n)
         :param from_nodes: the steps from each node to each state's goal, shape (batch, n)
         :param direct: the steps from each state to its goal, shape (batch,)
+        :param min_distance: the direct distance, in steps, beyond which a goal is planned for
         """
+        n = len(self.distances)
         inf = th.full_like(to_nodes, math.inf)
-        first = th.where(to_nodes <= self.max_edge, to_nodes, inf)
+        reachable = to_nodes <= self.max_edge
+        first = th.where(reachable, to_nodes, inf)
         last = th.where(from_nodes <= self.max_edge, from_nodes, inf)
-        # The shortest way on from each node i to the goal: min over the last node j of d(i, j) + d(j, goal)
-        onwards = (self.distances.unsqueeze(0) + last.unsqueeze(1)).min(dim=2).values
-        path_lengths, nodes = (first + onwards).min(dim=1)
-        take_goal = (direct <= self.max_edge) | ~(path_lengths < direct)
-        return Waypoints(
-            th.where(take_goal, th.full_like(nodes, -1), nodes),
-            th.where(take_goal, direct, path_lengths),
-        )
+        # Every path state -> i -> ... -> j -> goal, and the shortest: its first node i and last node j
+        totals = first.unsqueeze(2) + self.distances.unsqueeze(0) + last.unsqueeze(1)
+        path_lengths, best = totals.flatten(start_dim=1).min(dim=1)
+        first_nodes, last_nodes = best // n, best % n
+        # The nodes k on that path (d(i, k) + d(k, j) = d(i, j)) within reach of the state, and the one nearest j
+        to_last = self.distances[:, last_nodes].T
+        through = self.distances[first_nodes] + to_last
+        on_path = (through <= self.distances[first_nodes, last_nodes].unsqueeze(1) + 1e-4) & reachable
+        nodes = th.where(on_path, to_last, inf).argmin(dim=1)
+        plan = (direct > min_distance) & (path_lengths < direct)
+        return Waypoints(th.where(plan, nodes, th.full_like(nodes, -1)), th.where(plan, path_lengths, direct))
+
+
+def farthest_points(points: th.Tensor, n: int, first: int = 0) -> th.Tensor:
+    """
+    The indices of up to ``n`` of ``points`` (shape (m, dim)) picked one by one, each the farthest from those before,
+    until every point is one of them.
+    """
+    chosen = [first]
+    distances = (points - points[first]).norm(dim=1)
+    for _ in range(min(n, len(points)) - 1):
+        if distances.max() == 0:
+            break
+        chosen.append(int(distances.argmax()))
+        distances = th.minimum(distances, (points - points[chosen[-1]]).norm(dim=1))
+    return th.tensor(chosen, device=points.device)
+
+
+class WaypointPlanner:
+    """
+    Waypoints for a goal-conditioned policy: a ``WaypointGraph`` over remembered states, whose edges G-target measures,
+    and observations whose far goal is replaced by the next waypoint's achieved goal.
+
+    The nodes are kept; the graph is built again from G-target whenever ``invalidate`` says that G has changed (a
+    loaded model builds it from its own G).
+
+    :param policy: the goal-conditioned policy, whose ``goal_layout`` says where the goals lie in a flat observation
+    :param gamma: the discount under which G's values are distances
+    :param n_nodes: the most remembered states in the graph
+    :param max_edge: the longest edge kept, in steps
+    :param min_distance: the distance to a goal, in steps, beyond which it is planned for (the defaults measured on
+        PointMaze Medium: docs/research/goal_tasks.md)
+    """
+
+    def __init__(
+        self, policy: RFPGPolicy, gamma: float, n_nodes: int = 200, max_edge: float = 60.0, min_distance: float = 60.0
+    ):
+        assert policy.goal_layout is not None, "waypoints need a goal-conditioned policy"
+        self.policy = policy
+        self.layout = policy.goal_layout
+        self.gamma = gamma
+        self.n_nodes = n_nodes
+        self.max_edge = max_edge
+        self.min_distance = min_distance
+        self.nodes: th.Tensor | None = None
+        self.graph: WaypointGraph | None = None
+        self._n_updates = 0
+
+    def steps(self, observations: th.Tensor) -> th.Tensor:
+        """The steps from each flat observation to its desired goal that G-target reads, shape (batch,)."""
+        with th.no_grad():
+            values = self.policy.value_net_target(observations).min(dim=1).values
+        return steps_from_values(values, self.gamma)
+
+    def set_nodes(self, states: th.Tensor) -> None:
+        """Nodes from flat remembered ``states`` (shape (m, obs_dim)), spread over their achieved goals."""
+        achieved = states[:, self.layout.achieved]
+        self.nodes = states[farthest_points(achieved, self.n_nodes)].clone()
+        self.graph = None
+
+    def update(self, replay_buffer: ReplayBuffer, env: VecNormalize | None = None) -> np.ndarray:
+        """
+        After an update of G: the graph is built again at the next plan, and every ``WAYPOINT_NODES_EVERY`` calls the
+        nodes are drawn again from the states that ``replay_buffer`` stores.
+
+        :param env: the ``VecNormalize`` whose normalisation the stored states are read in, if any
+        :return: the nodes, shape (n_nodes, obs_dim), to save with the model
+        """
+        self.graph = None
+        if self.nodes is None or self._n_updates % WAYPOINT_NODES_EVERY == 0:
+            # Drawn with NumPy's global generator, as SB3's buffers draw, and without moving it on: planning leaves the
+            # training run as it is without waypoints
+            generator_state = np.random.get_state()
+            stored = replay_buffer.sample(min(replay_buffer.size(), 10 * self.n_nodes), env=env)
+            np.random.set_state(generator_state)
+            self.set_nodes(stored.observations)
+        self._n_updates += 1
+        assert self.nodes is not None
+        return self.nodes.cpu().numpy()
+
+    def _build(self) -> WaypointGraph:
+        assert self.nodes is not None
+        n = len(self.nodes)
+        goals = self.nodes[:, self.layout.achieved]
+        # From node i's state to node j's achieved goal
+        pairs = self.nodes.repeat_interleave(n, dim=0)
+        pairs[:, self.layout.desired] = goals.repeat(n, 1)
+        return WaypointGraph(self.steps(pairs).reshape(n, n), self.max_edge)
+
+    def retarget(self, observations: th.Tensor) -> th.Tensor:
+        """
+        The flat ``observations`` (shape (batch, obs_dim)) with each far goal replaced by its next waypoint's achieved
+        goal (a new tensor; the same values where no goal is planned for, or before any node is known).
+        """
+        if self.nodes is None:
+            return observations
+        if self.graph is None:
+            self.graph = self._build()
+        batch, n = len(observations), len(self.nodes)
+        goals = self.nodes[:, self.layout.achieved]
+        # Each state towards every node's achieved goal, and every node's state towards each state's goal
+        towards_nodes = observations.repeat_interleave(n, dim=0)
+        towards_nodes[:, self.layout.desired] = goals.repeat(batch, 1)
+        from_nodes = self.nodes.repeat(batch, 1)
+        from_nodes[:, self.layout.desired] = observations[:, self.layout.desired].repeat_interleave(n, dim=0)
+        steps = self.steps(th.cat([observations, towards_nodes, from_nodes]))
+        direct, to_nodes, to_goal = steps[:batch], steps[batch : batch + batch * n], steps[batch + batch * n :]
+        waypoints = self.graph.next_waypoints(to_nodes.reshape(batch, n), to_goal.reshape(batch, n), direct, self.min_distance)
+        planned = waypoints.nodes >= 0
+        retargeted = observations.clone()
+        retargeted[planned, self.layout.desired] = goals[waypoints.nodes[planned]]
+        return retargeted

@@ -46,6 +46,7 @@ RFPG_OPTIONS = {
     "actor_horizon",
     "target_batch_size",
     "predict_with_target",
+    "waypoints",
 }
 READINGS = ("outcome_bound", "residual_noise", "explore_until_outcome", "imagined_goal_w", "improvement_batch_size")
 

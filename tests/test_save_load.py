@@ -105,8 +105,9 @@ def assert_has_arguments(model: RFPG, arguments: dict) -> None:
 def test_save_load_keeps_every_constructor_argument(tmp_path):
     arguments = {**NON_DEFAULT_ARGUMENTS, "tensorboard_log": str(tmp_path / "tb")}
     signature = inspect.signature(RFPG.__init__).parameters
-    # A new constructor argument must be added here, with a non-default value
-    assert set(arguments) == set(signature) - {"self", "policy", "env", "_init_setup_model"}
+    # A new constructor argument must be added here, with a non-default value (waypoints needs a goal task: its save
+    # and load are in test_waypoints.py)
+    assert set(arguments) == set(signature) - {"self", "policy", "env", "_init_setup_model", "waypoints"}
     for name, value in arguments.items():
         assert value is not signature[name].default and value != signature[name].default, name
 

@@ -1,8 +1,14 @@
 import math
 
+import gymnasium as gym
+import numpy as np
 import pytest
 import torch as th
+from helpers import ENV_ID, TINY, nested_equal
+from stable_baselines3.common.vec_env import DummyVecEnv
 
+import sb3_rfpg_envs  # noqa: F401
+from sb3_rfpg import RFPG
 from sb3_rfpg.waypoints import WaypointGraph, shortest_paths, steps_from_values
 
 INF = math.inf
@@ -54,10 +60,15 @@ def test_next_waypoint():
     # A state 2 steps from node 0 and 3 from node 1; goals 1 step beyond node 3 (far), and 4 steps from the state
     to_nodes = th.tensor([[2.0, 3.0, 8.0, 13.0, 9.0]] * 2)
     from_nodes = th.tensor([[16.0, 11.0, 6.0, 1.0, 12.0], [2.0, 3.0, 8.0, 13.0, 9.0]])
-    waypoints = graph.next_waypoints(to_nodes, from_nodes, direct=th.tensor([INF, 4.0]))
+    waypoints = graph.next_waypoints(to_nodes, from_nodes, direct=th.tensor([INF, 4.0]), min_distance=6.0)
     # Far: through node 1, 3 + 10 + 1 = 14 steps (through node 0 it is 2 + 15 + 1); near: the goal itself
     assert waypoints.nodes.tolist() == [1, -1]
     assert waypoints.path_lengths.tolist() == [14.0, 4.0]
+    # Node 2 of the path is within reach too (5 steps): the waypoint is the node nearest the path's end that is
+    to_nodes[0, 2] = 5.0
+    assert graph.next_waypoints(to_nodes, from_nodes, th.tensor([INF, 4.0]), min_distance=6.0).nodes.tolist() == [2, -1]
+    # A goal closer than min_distance is taken directly, though the graph knows a path
+    assert graph.next_waypoints(to_nodes, from_nodes, th.tensor([20.0, 4.0]), min_distance=30.0).nodes.tolist() == [-1, -1]
 
 
 def test_no_waypoint_where_the_graph_is_no_shorter():
@@ -65,6 +76,63 @@ def test_no_waypoint_where_the_graph_is_no_shorter():
     to_nodes = th.tensor([[2.0, 3.0, 8.0, 13.0, 9.0]])
     from_nodes = th.tensor([[16.0, 11.0, 6.0, 1.0, 12.0]])
     # G reads the far goal as 12 steps away, shorter than the 14 through the graph; and no node within reach
-    assert graph.next_waypoints(to_nodes, from_nodes, th.tensor([12.0])).nodes.tolist() == [-1]
-    waypoints = graph.next_waypoints(to_nodes + 10.0, from_nodes, th.tensor([INF]))
+    assert graph.next_waypoints(to_nodes, from_nodes, th.tensor([12.0]), min_distance=6.0).nodes.tolist() == [-1]
+    waypoints = graph.next_waypoints(to_nodes + 10.0, from_nodes, th.tensor([INF]), min_distance=6.0)
     assert waypoints.nodes.tolist() == [-1] and math.isinf(waypoints.path_lengths.item())
+
+
+def goal_lake(**kwargs) -> DummyVecEnv:
+    return DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random", **kwargs)])
+
+
+def test_waypoints_need_a_goal_task():
+    with pytest.raises(ValueError, match="waypoints=True plans towards goals"):
+        RFPG("MlpPolicy", ENV_ID, waypoints=True)
+
+
+def test_far_goals_are_retargeted_to_a_waypoint():
+    model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True)
+    planner = model.planner
+    layout = model.policy.goal_layout
+
+    # A hand-set G: 10 steps per unit of distance up to 6 units, unknown (200 steps) beyond
+    def steps(observations):
+        distance = (observations[:, layout.achieved] - observations[:, layout.desired]).norm(dim=1)
+        return th.where(distance <= 6.0, 10 * distance, th.full_like(distance, 200.0))
+
+    planner.steps = steps
+    # Nodes one unit apart on a line, x = 0 ... 10 (an observation [x, 0], achieved goal [x, 0], any desired goal)
+    line = th.arange(11.0)
+    planner.set_nodes(th.stack([line, 0 * line, line, 0 * line, 0 * line, 0 * line], dim=1))
+    assert len(planner.nodes) == 11
+    # From x = 0: a goal at x = 10 is too far for G (200 steps) and 100 steps through the graph; one at x = 3 is near
+    observations = th.tensor([[0.0, 0.0, 0.0, 0.0, 10.0, 0.0], [0.0, 0.0, 0.0, 0.0, 3.0, 0.0]])
+    retargeted = planner.retarget(observations)
+    waypoint = retargeted[0, layout.desired]
+    assert waypoint[1] == 0.0 and 0.0 < waypoint[0] <= 6.0
+    assert th.equal(retargeted[1], observations[1]) and th.equal(retargeted[0, :4], observations[0, :4])
+
+
+def test_waypoint_nodes_save_and_load_and_the_graph_is_built_again(tmp_path):
+    model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True, **TINY)
+    model.learn(400)
+    # Up to 200 nodes, none twice, from the states stored when the first update came (100 random steps)
+    nodes = model.planner.nodes
+    assert 10 < len(nodes) <= 200 and len(th.unique(nodes, dim=0)) == len(nodes)
+    observations = model.env.reset()
+    actions = model.predict(observations, deterministic=True)[0]
+    edges = model.planner.graph.edges
+    model.save(tmp_path / "model")
+    loaded = RFPG.load(tmp_path / "model", env=goal_lake())
+    assert th.equal(loaded.planner.nodes, model.planner.nodes) and loaded.planner.graph is None
+    np.testing.assert_array_equal(loaded.predict(observations, deterministic=True)[0], actions)
+    # Built again from the loaded G, not unpickled
+    assert loaded.planner.graph is not None and th.equal(loaded.planner.graph.edges, edges)
+
+
+def test_waypoints_leave_training_as_it_is():
+    # Planning acts on deterministic actions only, and draws its nodes without moving the generators on
+    def trained(waypoints):
+        return RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=waypoints, **TINY).learn(300).get_parameters()
+
+    assert nested_equal(trained(True), trained(False))

@@ -159,6 +159,8 @@ ALGORITHMS = {
     "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals.yml"),
     # RFPG(policy, env) with no tuning argument: only what each task fixes (rfpg_defaults.yml)
     "rfpg_defaults": Algorithm("RFPG (defaults)", "rfpg", "rfpg_defaults.yml"),
+    # The same with waypoints towards far goals (sb3_rfpg.waypoints): trained as the defaults, evaluated with a plan
+    "rfpg_waypoints": Algorithm("RFPG (defaults, waypoints)", "rfpg", "rfpg_defaults.yml", {"waypoints": "True"}),
     "rfpg_goals_no_relabelling": Algorithm(
         "RFPG (no relabelling)", "rfpg", "rfpg_goals.yml", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
     ),
@@ -360,6 +362,15 @@ SUITES = {
         {LUNAR_LANDER: 100_000},
         n_evaluations=10,
         eval_episodes=10,
+    ),
+    # Far goals: RFPG's defaults with and without waypoints, against SAC and TQC + HER (the goal suites' runs, shared)
+    "mazes": Suite(
+        ("rfpg_defaults", "rfpg_waypoints", "sac_her_goals", "tqc_her_goals"),
+        (POINT_MAZE_MEDIUM,),
+        (0, 1, 2, 3, 4),
+        {POINT_MAZE_MEDIUM: GOAL_TASK_STEPS[POINT_MAZE_MEDIUM]},
+        n_evaluations=10,
+        eval_episodes=30,
     ),
     # For the tests: every code path in seconds, with learning switched on early
     "smoke": Suite(

@@ -1,0 +1,39 @@
+"""The random actions of Algorithm 1 line 6, held for a while (temporally-extended epsilon-greedy)."""
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.preprocessing import get_action_dim
+
+
+class HeldRandomActions:
+    """
+    epsilon-greedy whose random actions are held: each step, with probability epsilon, an env that holds no random
+    action starts a uniformly random one, held for a duration drawn from a zeta distribution up to ``max_repeat`` steps
+    (temporally-extended epsilon-greedy, Dabney et al., 2021); ``max_repeat=1`` is plain epsilon-greedy.
+
+    :param action_space: the env's action space
+    :param max_repeat: the longest that a random action is held, in steps
+    """
+
+    def __init__(self, action_space: spaces.Box, max_repeat: int):
+        self.action_space = action_space
+        self.max_repeat = max_repeat
+        self.steps_left = np.zeros(0, dtype=np.int64)
+        self.actions = np.zeros(0)
+
+    def sample(self, n_envs: int, exploration_rate: float) -> tuple[np.ndarray, np.ndarray]:
+        """
+        :return: which envs act randomly this step, shape (n_envs,), and the random actions of all envs (in the env's
+            units; those of the other envs are stale), shape (n_envs, action_dim)
+        """
+        if len(self.steps_left) != n_envs:
+            self.steps_left = np.zeros(n_envs, dtype=np.int64)
+            self.actions = np.zeros((n_envs, get_action_dim(self.action_space)), dtype=self.action_space.dtype)
+        start = (self.steps_left == 0) & (np.random.random(n_envs) < exploration_rate)
+        if start.any():
+            self.actions[start] = np.array([self.action_space.sample() for _ in range(int(start.sum()))])
+            durations = np.random.zipf(2.0, size=int(start.sum())) if self.max_repeat > 1 else 1
+            self.steps_left[start] = np.minimum(durations, self.max_repeat)
+        explore = self.steps_left > 0
+        self.steps_left[explore] -= 1
+        return explore, self.actions
