@@ -75,9 +75,8 @@ class RFPG(OffPolicyAlgorithm):
         average of A; for tasks where successive updates of A swing between success and failure
     :param target_batch_size: number of transitions into a target state (w = +1) added to each batch, so that eq. 6
         and Ŵ see the rarest states at every step; 0 disables it
-    :param waypoints: on a goal-conditioned task, deterministic actions towards a far goal head for a waypoint on the
-        shortest path through a graph over stored states, whose edges G measures (``sb3_rfpg.waypoints``); for goals
-        that lie further than a value propagates, such as the far side of a maze
+    :param waypoints: on a goal-conditioned task, deterministic actions towards a far goal head for a waypoint through
+        a graph over stored states that G measures (``sb3_rfpg.waypoints``); for goals such as a maze's far side
     :param replay_buffer_class: Replay buffer class to use, a ``StateQuantityReplayBuffer`` (the default for Box
         observations) or, for a goal-conditioned task, a ``GoalStateQuantityReplayBuffer`` (which relabels goals)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -259,11 +258,9 @@ class RFPG(OffPolicyAlgorithm):
             self.target_noise_clip,
             state_quantities=self._imagined_state_quantities if goal_w else None,
         )
-        self.planner = WaypointPlanner(self.policy, self.gamma) if self.waypoints else None
+        self.planner = WaypointPlanner(self.policy, self.gamma, self._waypoint_nodes) if self.waypoints else None
         if self.planner is not None:
             self.policy.goal_planner = self.planner.retarget
-            if self._waypoint_nodes is not None:
-                self.planner.set_nodes(th.as_tensor(self._waypoint_nodes, device=self.device))
 
     def _imagined_state_quantities(self, states: th.Tensor) -> th.Tensor:
         """w of imagined goal-conditioned states, read by the replay buffer in the env's own units."""
@@ -372,17 +369,25 @@ class RFPG(OffPolicyAlgorithm):
             actor_loss = actor_loss + self.improvement_coef * (better * distances).mean()
         return actor_loss
 
+    def _prepare_networks(self) -> None:
+        """
+        Before the gradient steps: the standardisation from the statistics so far, P's scale of changes (before the first
+        step, with ``standardize_deltas``) and the waypoint graph's update.
+        """
+        if self.observation_statistics is not None:
+            self.policy.standardize_unbounded(self.observation_statistics)
+        if self._n_updates == 0 and self.predictor.delta_scale is not None:
+            fitted = self.replay_buffer.sample(min(self.replay_buffer.size(), 10_000), env=self._vec_normalize_env)  # type: ignore[union-attr]
+            self.predictor.fit_delta_scale(fitted.observations, fitted.next_observations)
+        if self.planner is not None:
+            self._waypoint_nodes = self.planner.update(self.replay_buffer, self._vec_normalize_env)  # type: ignore[arg-type]
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # Switch to train mode (this affects batch norm / dropout)
         self.policy.set_training_mode(True)
         self._update_learning_rate([network.optimizer for network in self.policy.trained_networks])
 
-        if self.observation_statistics is not None:
-            self.policy.standardize_unbounded(self.observation_statistics)
-        if self._n_updates == 0 and self.predictor.delta_scale is not None:
-            # P's changes in units of their standard deviation over the first stored transitions
-            fitted = self.replay_buffer.sample(min(self.replay_buffer.size(), 10_000), env=self._vec_normalize_env)  # type: ignore[union-attr]
-            self.predictor.fit_delta_scale(fitted.observations, fitted.next_observations)
+        self._prepare_networks()
         prediction_losses, special_losses, value_losses, actor_losses = [], [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
@@ -437,9 +442,6 @@ class RFPG(OffPolicyAlgorithm):
                 polyak_update(self.value_net.parameters(), self.value_net_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
-        if self.planner is not None:
-            # G has changed: the graph is stale, and now and then the nodes are drawn again from the stored states
-            self._waypoint_nodes = self.planner.update(self.replay_buffer, self._vec_normalize_env)  # type: ignore[arg-type]
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/prediction_loss", np.mean(prediction_losses))
         self.logger.record("train/value_loss", np.mean(value_losses))

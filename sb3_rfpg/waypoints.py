@@ -136,11 +136,12 @@ class WaypointPlanner:
     Waypoints for a goal-conditioned policy: a ``WaypointGraph`` over remembered states, whose edges G-target measures,
     and observations whose far goal is replaced by the next waypoint's achieved goal.
 
-    The nodes are kept; the graph is built again from G-target whenever ``invalidate`` says that G has changed (a
-    loaded model builds it from its own G).
+    The nodes are kept; the graph is built again from G-target at the first plan after ``update`` says that G has
+    changed (a loaded model builds it from its own G).
 
     :param policy: the goal-conditioned policy, whose ``goal_layout`` says where the goals lie in a flat observation
     :param gamma: the discount under which G's values are distances
+    :param nodes: the nodes to start from (a saved model's), flat states of shape (n, obs_dim); None: none yet
     :param n_nodes: the most remembered states in the graph
     :param max_edge: the longest edge kept, in steps
     :param min_distance: the distance to a goal, in steps, beyond which it is planned for (the defaults measured on
@@ -148,7 +149,13 @@ class WaypointPlanner:
     """
 
     def __init__(
-        self, policy: RFPGPolicy, gamma: float, n_nodes: int = 200, max_edge: float = 60.0, min_distance: float = 60.0
+        self,
+        policy: RFPGPolicy,
+        gamma: float,
+        nodes: np.ndarray | None = None,
+        n_nodes: int = 200,
+        max_edge: float = 60.0,
+        min_distance: float = 60.0,
     ):
         assert policy.goal_layout is not None, "waypoints need a goal-conditioned policy"
         self.policy = policy
@@ -157,7 +164,7 @@ class WaypointPlanner:
         self.n_nodes = n_nodes
         self.max_edge = max_edge
         self.min_distance = min_distance
-        self.nodes: th.Tensor | None = None
+        self.nodes = None if nodes is None else th.as_tensor(nodes, device=policy.device)
         self.graph: WaypointGraph | None = None
         self._n_updates = 0
 
