@@ -165,6 +165,8 @@ class WaypointPlanner:
         self.max_edge = max_edge
         self.min_distance = min_distance
         self.nodes = None if nodes is None else th.as_tensor(nodes, device=policy.device)
+        # The nodes as an array, to save with the model (copied once per draw, not at every update)
+        self._saved_nodes = nodes
         self.graph: WaypointGraph | None = None
         self._n_updates = 0
 
@@ -178,6 +180,7 @@ class WaypointPlanner:
         """Nodes from flat remembered ``states`` (shape (m, obs_dim)), spread over their achieved goals."""
         achieved = states[:, self.layout.achieved]
         self.nodes = states[farthest_points(achieved, self.n_nodes)].clone()
+        self._saved_nodes = self.nodes.cpu().numpy()
         self.graph = None
 
     def update(self, replay_buffer: ReplayBuffer, env: VecNormalize | None = None) -> np.ndarray:
@@ -197,8 +200,8 @@ class WaypointPlanner:
             np.random.set_state(generator_state)
             self.set_nodes(stored.observations)
         self._n_updates += 1
-        assert self.nodes is not None
-        return self.nodes.cpu().numpy()
+        assert self._saved_nodes is not None
+        return self._saved_nodes
 
     def _build(self) -> WaypointGraph:
         assert self.nodes is not None
