@@ -9,13 +9,15 @@ the suites' configs) from random starts, with one torch thread. After a warm-up 
 buffer (``learning_starts``), each round times, for every algorithm in turn:
 
 - an env step: ``learn()`` over ``--env-steps`` steps, each an action, an env step and its share of the gradient steps;
-- a gradient step: ``train()`` alone over ``--gradient-steps`` steps (TD3 updates its actor every second one).
+- a gradient step: ``train()`` alone over ``--gradient-steps`` steps (TD3 updates its actor every second one);
+- a decision: ``predict(deterministic=True)`` for one observation, ``--decisions`` times; where the model plans with
+  waypoints, also one build of its waypoint graph.
 
 The rounds interleave the algorithms, so that a change of the machine's load hits them alike; the table gives the
 median over rounds and the ratios RFPG / other (``--reference``: another row / other). Writes
 ``benchmarks/results/speed.md``::
 
-    python -m benchmarks.speed --rounds 3 --env-steps 1000 --gradient-steps 1000
+    python -m benchmarks.speed --rounds 3 --env-steps 1000 --gradient-steps 1000 --decisions 200
     python -m benchmarks.speed --algos 'RFPG (relabelled goals)' "RFPG (relabelled goals, FetchReach's settings)" \\
         'SAC + HER' 'TQC + HER' --reference 'RFPG (relabelled goals)' --output benchmarks/results/speed_goals.md
     python -m benchmarks.speed --algos 'RFPG' 'RFPG (novelty_coef=1)' 'RFPG (novelty_coef=1, disagreement)' 'DDPG' \\
@@ -57,6 +59,8 @@ GOAL_ENV = {"goal_env": True}
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
     "RFPG (relabelled goals)": (RFPG, GOAL_ENV),
+    # Deterministic actions towards far goals head for a waypoint of a graph over stored states (sb3_rfpg.waypoints)
+    "RFPG (relabelled goals, waypoints)": (RFPG, {**GOAL_ENV, "waypoints": True}),
     # FetchReach's config (rfpg_goals.yml): a gradient step per env step, the one-step value target, the normalised
     # observation without Fourier features
     "RFPG (relabelled goals, FetchReach's settings)": (
@@ -101,6 +105,8 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "TD3 + HER": (TD3, {**NOISE, **HER}),
 }
 BATCH_SIZE = 256
+# Timed deterministic actions per algorithm and round
+DECISIONS = 200
 
 
 def make_model(name: str, env_id: str, learning_starts: int, seed: int) -> OffPolicyAlgorithm:
@@ -134,22 +140,55 @@ def time_gradient_steps(model: OffPolicyAlgorithm, n_steps: int) -> float:
     return (time.perf_counter() - start) / n_steps
 
 
+def time_decisions(model: OffPolicyAlgorithm, n_decisions: int) -> float:
+    """Seconds per deterministic action for one observation of the env, as an evaluation takes it."""
+    observation = model.get_env().reset()
+    model.predict(observation, deterministic=True)
+    start = time.perf_counter()
+    for _ in range(n_decisions):
+        model.predict(observation, deterministic=True)
+    return (time.perf_counter() - start) / n_decisions
+
+
+def time_graph_build(model: RFPG) -> float:
+    """Seconds to build the waypoint graph again from G, as the first plan after an update of G does."""
+    assert model.planner is not None
+    observation = model.get_env().reset()
+    model.planner.graph = None
+    start = time.perf_counter()
+    model.predict(observation, deterministic=True)
+    return time.perf_counter() - start
+
+
 def measure(
-    env_id: str, rounds: int, env_steps: int, gradient_steps: int, warmup: int, names: list[str], seed: int = 0
+    env_id: str,
+    rounds: int,
+    env_steps: int,
+    gradient_steps: int,
+    warmup: int,
+    names: list[str],
+    decisions: int = DECISIONS,
+    seed: int = 0,
 ) -> dict[str, dict[str, list[float]]]:
-    """Per algorithm of ``names``, the seconds per env step and per gradient step of every round."""
+    """
+    Per algorithm of ``names``, the seconds per env step, per gradient step and per decision of every round, and per
+    build of the waypoint graph where the model plans.
+    """
     models = {name: make_model(name, env_id, warmup, seed) for name in names}
     for model in models.values():
         # Random actions, no gradient step: fills the buffer and sets up the logger that train() writes to
         model.learn(warmup)
-    timings: dict[str, dict[str, list[float]]] = {name: {"env": [], "gradient": []} for name in names}
+    timings: dict[str, dict[str, list[float]]] = {name: {"env": [], "gradient": [], "decision": []} for name in names}
     for round_ in range(rounds):
         for name, model in models.items():
             timings[name]["env"].append(time_env_steps(model, env_steps))
             timings[name]["gradient"].append(time_gradient_steps(model, gradient_steps))
+            timings[name]["decision"].append(time_decisions(model, decisions))
+            if getattr(model, "planner", None) is not None:
+                timings[name].setdefault("graph", []).append(time_graph_build(model))  # type: ignore[arg-type]
             print(
-                f"round {round_ + 1}/{rounds} {name}: {1000 * timings[name]['env'][-1]:.2f} ms per env step, "
-                f"{1000 * timings[name]['gradient'][-1]:.2f} ms per gradient step",
+                f"round {round_ + 1}/{rounds} {name}: "
+                + ", ".join(f"{1000 * values[-1]:.2f} ms per {kind}" for kind, values in timings[name].items()),
                 flush=True,
             )
     return timings
@@ -159,14 +198,19 @@ def speed_table(timings: dict[str, dict[str, list[float]]], reference: str = "RF
     reference = reference if reference in timings else next(iter(timings))
     median = {name: {kind: float(np.median(values)) for kind, values in kinds.items()} for name, kinds in timings.items()}
     lines = [
-        f"| algo | ms per env step | ms per gradient step | env step {reference} / algo | gradient step {reference} / algo |",
-        "|---|---|---|---|---|",
+        f"| algo | ms per env step | ms per gradient step | ms per decision | env step {reference} / algo "
+        f"| gradient step {reference} / algo |",
+        "|---|---|---|---|---|---|",
     ]
     for name, kinds in median.items():
         lines.append(
-            f"| {name} | {1000 * kinds['env']:.2f} | {1000 * kinds['gradient']:.2f} | "
+            f"| {name} | {1000 * kinds['env']:.2f} | {1000 * kinds['gradient']:.2f} | {1000 * kinds['decision']:.2f} | "
             f"{median[reference]['env'] / kinds['env']:.2f} | {median[reference]['gradient'] / kinds['gradient']:.2f} |"
         )
+    graphs = {name: kinds["graph"] for name, kinds in median.items() if "graph" in kinds}
+    if graphs:
+        lines += ["", "| algo | ms per build of the waypoint graph |", "|---|---|"]
+        lines += [f"| {name} | {1000 * seconds:.1f} |" for name, seconds in graphs.items()]
     return lines
 
 
@@ -176,6 +220,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--env-steps", type=int, default=1000, help="timed env steps per algorithm and round")
     parser.add_argument("--gradient-steps", type=int, default=1000, help="timed gradient steps per algorithm and round")
+    parser.add_argument("--decisions", type=int, default=DECISIONS, help="timed deterministic actions per algorithm and round")
     parser.add_argument("--warmup", type=int, default=1000, help="random steps that fill the buffer (learning_starts)")
     parser.add_argument("--output", type=Path, default=Path(__file__).parent / "results" / "speed.md")
     parser.add_argument("--algos", nargs="+", default=list(ALGOS), choices=list(ALGOS), help="the rows to measure")
@@ -184,7 +229,7 @@ def main(argv: list[str] | None = None) -> None:
 
     th.set_num_threads(1)
     load_before = os.getloadavg()[0]
-    timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup, args.algos)
+    timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup, args.algos, args.decisions)
     load_after = os.getloadavg()[0]
     algos = "" if args.algos == list(ALGOS) else " --algos " + " ".join(f"'{name}'" for name in args.algos)
     if args.reference != parser.get_default("reference"):
@@ -195,8 +240,8 @@ def main(argv: list[str] | None = None) -> None:
         "# Speed: RFPG against the baselines",
         "",
         f"Written by `python -m benchmarks.speed --rounds {args.rounds} --env-steps {args.env_steps} "
-        f"--gradient-steps {args.gradient_steps}{algos}`, all in one process, one torch thread, {args.env} from random "
-        "starts, "
+        f"--gradient-steps {args.gradient_steps} --decisions {args.decisions}{algos}`, all in one process, one torch "
+        f"thread, {args.env} from random starts, "
         f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, `gradient_steps=1` and each algorithm's default `train_freq` "
         f"(1 for the baselines', 2 for RFPG's) unless a row says otherwise, after {args.warmup} random warm-up steps; "
         "the rows with HER and with relabelled goals on the goal-conditioned lake. "
@@ -206,7 +251,9 @@ def main(argv: list[str] | None = None) -> None:
         "An env step is one step of `learn()`: an action, the env step and its share of the gradient steps (one with "
         "`train_freq=1`, a half with `train_freq=2`). A gradient step is one "
         "step of `train()` alone (TD3 and RFPG update their actor every second one, as their `policy_delay=2` says, "
-        "CrossQ every third one). "
+        "CrossQ every third one). A decision is one deterministic action for one observation, as an evaluation takes "
+        "it; with waypoints, on the graph that the first decision after an update of G builds, whose build the last "
+        "table times. "
         f"The ratios are {args.reference}'s time over the other algorithm's: 2.0 means it takes twice as long.",
         "",
         *speed_table(timings, args.reference),

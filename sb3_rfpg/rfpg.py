@@ -258,7 +258,7 @@ class RFPG(OffPolicyAlgorithm):
             self.target_noise_clip,
             state_quantities=self._imagined_state_quantities if goal_w else None,
         )
-        self.planner = WaypointPlanner(self.policy, self.gamma, self._waypoint_nodes) if self.waypoints else None
+        self.planner = WaypointPlanner(self.imagination, self._waypoint_nodes) if self.waypoints else None
         if self.planner is not None:
             self.policy.goal_planner = self.planner.retarget
 

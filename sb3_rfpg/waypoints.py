@@ -14,11 +14,13 @@ import torch as th
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
-from sb3_rfpg.policies import RFPGPolicy
+from sb3_rfpg.imagination import Imagination
 
 # After how many of RFPG's train() calls (5,000 env steps by default) the planner's nodes are drawn again from the
 # stored states
 WAYPOINT_NODES_EVERY = 2_500
+# How many edges one batch of imagined rollouts checks for failures
+CROSSING_BATCH = 8_192
 
 
 def steps_from_values(values: th.Tensor, gamma: float) -> th.Tensor:
@@ -139,8 +141,9 @@ class WaypointPlanner:
     The nodes are kept; the graph is built again from G-target at the first plan after ``update`` says that G has
     changed (a loaded model builds it from its own G).
 
-    :param policy: the goal-conditioned policy, whose ``goal_layout`` says where the goals lie in a flat observation
-    :param gamma: the discount under which G's values are distances
+    :param imagination: the rollouts of a goal-conditioned policy (whose ``goal_layout`` says where the goals lie in a
+        flat observation): G-target's values under its discount are the distances, and an edge whose rollout through P
+        meets w = -1 under its ``state_quantities`` is removed (``crossings``; none is where it has none)
     :param nodes: the nodes to start from (a saved model's), flat states of shape (n, obs_dim); None: none yet
     :param n_nodes: the most remembered states in the graph
     :param max_edge: the longest edge kept, in steps
@@ -150,21 +153,21 @@ class WaypointPlanner:
 
     def __init__(
         self,
-        policy: RFPGPolicy,
-        gamma: float,
+        imagination: Imagination,
         nodes: np.ndarray | None = None,
         n_nodes: int = 200,
         max_edge: float = 60.0,
         min_distance: float = 60.0,
     ):
-        assert policy.goal_layout is not None, "waypoints need a goal-conditioned policy"
-        self.policy = policy
-        self.layout = policy.goal_layout
-        self.gamma = gamma
+        assert imagination.policy.goal_layout is not None, "waypoints need a goal-conditioned policy"
+        self.policy = imagination.policy
+        self.layout = imagination.policy.goal_layout
+        self.gamma = imagination.gamma
+        self.state_quantities = imagination.state_quantities
         self.n_nodes = n_nodes
         self.max_edge = max_edge
         self.min_distance = min_distance
-        self.nodes = None if nodes is None else th.as_tensor(nodes, device=policy.device)
+        self.nodes = None if nodes is None else th.as_tensor(nodes, device=self.policy.device)
         # The nodes as an array, to save with the model (copied once per draw, not at every update)
         self._saved_nodes = nodes
         self.graph: WaypointGraph | None = None
@@ -210,7 +213,34 @@ class WaypointPlanner:
         # From node i's state to node j's achieved goal
         pairs = self.nodes.repeat_interleave(n, dim=0)
         pairs[:, self.layout.desired] = goals.repeat(n, 1)
-        return WaypointGraph(self.steps(pairs).reshape(n, n), self.max_edge)
+        lengths = self.steps(pairs).reshape(n, n)
+        blocked = None if self.state_quantities is None else self.crossings(pairs, lengths)
+        return WaypointGraph(lengths, self.max_edge, blocked)
+
+    def crossings(self, pairs: th.Tensor, lengths: th.Tensor) -> th.Tensor:
+        """
+        The edges that cross a failure: from node i's state, A towards node j's achieved goal, imagined through P for as
+        many steps as the edge is long, meets w = -1 before w = 1. Only the edges short enough to keep are imagined.
+
+        :param pairs: node i's state with node j's achieved goal as its desired goal, flat, row i * n + j
+        :param lengths: the steps from node i to node j, shape (n, n)
+        :return: whether the edge from node i to node j crosses a failure, shape (n, n)
+        """
+        assert self.state_quantities is not None
+        flat_lengths = lengths.flatten()
+        edges = (flat_lengths <= self.max_edge).nonzero().squeeze(1)
+        crossed = th.zeros_like(flat_lengths, dtype=th.bool)
+        with th.no_grad():
+            for batch in edges.split(CROSSING_BATCH) if len(edges) else ():
+                obs, n_steps = pairs[batch], flat_lengths[batch].ceil()
+                failed, ended = th.zeros_like(n_steps, dtype=th.bool), th.zeros_like(n_steps, dtype=th.bool)
+                for step in range(int(n_steps.max().item())):
+                    obs = self.policy.predictor(obs, self.policy.actor(obs))
+                    w = self.state_quantities(obs).squeeze(1)
+                    failed |= ~ended & (w < 0) & (step < n_steps)
+                    ended |= w != 0
+                crossed[batch] = failed
+        return crossed.reshape(lengths.shape)
 
     def retarget(self, observations: th.Tensor) -> th.Tensor:
         """

@@ -96,12 +96,15 @@ def test_steps_to_success():
 
 def test_speed(tmp_path):
     output = tmp_path / "speed.md"
-    speed.main(["--rounds", "1", "--env-steps", "10", "--gradient-steps", "10", "--warmup", "300", "--output", str(output)])
+    arguments = ["--rounds", "1", "--env-steps", "10", "--gradient-steps", "10", "--decisions", "5", "--warmup", "300"]
+    speed.main([*arguments, "--output", str(output)])
     table = output.read_text()
     # The header gives the command that wrote the table, its output file included
     assert f"--output {output}`" in table.splitlines()[2]
     for name in ("RFPG", "RFPG (relabelled goals)", "DDPG", "TD3", "SAC", "TQC", "CrossQ", "SAC + HER", "TQC + HER"):
         assert f"| {name} |" in table
+    # Every row times its decisions; the one that plans, also the build of its waypoint graph
+    assert "| ms per decision |" in table and table.count("| RFPG (relabelled goals, waypoints) |") == 2
 
 
 def test_suite_algos_must_be_in_the_suite(tmp_path, capsys):

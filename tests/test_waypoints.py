@@ -113,6 +113,62 @@ def test_far_goals_are_retargeted_to_a_waypoint():
     assert th.equal(retargeted[1], observations[1]) and th.equal(retargeted[0, :4], observations[0, :4])
 
 
+class TowardsTheGoal(th.nn.Module):
+    """A hand-set A: full speed from the achieved goal straight towards the desired goal."""
+
+    def __init__(self, layout):
+        super().__init__()
+        self.layout = layout
+
+    def forward(self, observations):
+        direction = observations[:, self.layout.desired] - observations[:, self.layout.achieved]
+        return direction / direction.norm(dim=1, keepdim=True).clamp(min=1e-6)
+
+
+class Moves(th.nn.Module):
+    """A hand-set P: the position (the observation and the achieved goal) moves 0.3 cells along the action."""
+
+    def __init__(self, layout):
+        super().__init__()
+        self.layout = layout
+
+    def forward(self, observations, actions):
+        moved = observations.clone()
+        for part in (self.layout.achieved, self.layout.slices["observation"]):
+            moved[:, part] += 0.3 * actions
+        return moved
+
+
+def test_an_edge_whose_rollout_meets_a_hole_is_removed():
+    model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True)
+    layout = model.policy.goal_layout
+    model.policy.actor, model.policy.predictor = TowardsTheGoal(layout), Moves(layout)
+    planner = model.planner
+    # Cell centres (x, y) of the 4x4 map: the straight way from 0 to 1 crosses the hole at (1.5, 1.5); row 0 is frozen
+    positions = th.tensor([[0.5, 1.5], [2.5, 1.5], [0.5, 0.5], [2.5, 0.5]])
+    states = th.zeros((4, layout.flat_space.shape[0]))
+    states[:, layout.achieved] = states[:, layout.slices["observation"]] = positions
+    planner.set_nodes(states)
+    n = len(planner.nodes)
+    assert n == 4
+    goals = planner.nodes[:, layout.achieved]
+    pairs = planner.nodes.repeat_interleave(n, dim=0)
+    pairs[:, layout.desired] = goals.repeat(n, 1)
+    # Two cells at 0.3 cells per step: 7 steps; edges beyond max_edge are not imagined
+    lengths = th.full((n, n), 7.0)
+    index = {tuple(goal.tolist()): i for i, goal in enumerate(goals)}
+    a, b, c, d = (index[tuple(position.tolist())] for position in positions)
+    lengths[c, a] = 1000.0
+    crossed = planner.crossings(pairs, lengths)
+    assert crossed[a, b] and crossed[b, a]
+    assert not crossed[c, d] and not crossed[d, c] and not crossed[a, c] and not crossed[c, a]
+    # Too short to reach the hole: 2 steps from (0.5, 1.5) end at (1.1, 1.5), in the hole's cell; 1 step does not
+    lengths[a, b] = 1.0
+    assert not planner.crossings(pairs, lengths)[a, b]
+    lengths[a, b] = 2.0
+    assert planner.crossings(pairs, lengths)[a, b]
+
+
 def test_waypoint_nodes_save_and_load_and_the_graph_is_built_again(tmp_path):
     model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True, **TINY)
     model.learn(400)

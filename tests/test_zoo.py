@@ -100,10 +100,15 @@ def test_defaults_config_holds_no_tuning():
         **yaml.safe_load((HYPERPARAMS / "rfpg_goals.yml").read_text()),
     }
     task_keys = ("n_timesteps", "policy", "env_kwargs", "env_wrapper")
-    assert set(defaults) <= set(tuned)
+    # The 8x8 goal lake has no tuned config: only the mazes suite runs it, with the defaults
+    lake8 = suite.TASKS[suite.RANDOM_GOAL_LAKE8].env_id
+    assert set(defaults) - set(tuned) == {lake8}
     for env_id, entry in defaults.items():
         assert set(entry) <= set(task_keys), env_id
-        assert entry == {key: tuned[env_id][key] for key in task_keys if key in tuned[env_id]}, env_id
+        if env_id != lake8:
+            assert entry == {key: tuned[env_id][key] for key in task_keys if key in tuned[env_id]}, env_id
+    steps = suite.GOAL_TASK_STEPS[suite.RANDOM_GOAL_LAKE8]
+    assert defaults[lake8] == {**defaults[suite.TASKS[suite.RANDOM_GOAL_LAKE].env_id], "n_timesteps": steps}
 
 
 def test_zoo_tuned_configs():
@@ -261,12 +266,18 @@ def test_optimize_two_workers_share_a_journal(tmp_path):
 def test_goal_configs(config):
     hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
     tasks = {suite.TASKS[name].env_id if name in suite.TASKS else name: name for name in suite.GOAL_TASK_STEPS}
-    assert set(hyperparams) == set(tasks)
+    lake8 = suite.TASKS[suite.RANDOM_GOAL_LAKE8].env_id
+    # The tuned RFPG has no entry for the 8x8 goal lake, which only the mazes suite runs, with RFPG's defaults
+    assert set(hyperparams) == set(tasks) - ({lake8} if config == "rfpg_goals" else set())
+    goal_lakes = (suite.TASKS[suite.RANDOM_GOAL_LAKE].env_id, lake8)
     for env_id, entry in hyperparams.items():
         assert entry["policy"] == "MultiInputPolicy"
         assert entry["n_timesteps"] == suite.GOAL_TASK_STEPS[tasks[env_id]]
         maze = env_id.startswith("PointMaze")
-        if not maze:
+        if env_id == lake8:
+            # The suite's PointMaze settings, every algorithm alike
+            assert (entry["gamma"], eval(entry["policy_kwargs"])["net_arch"]) == (0.99, [256, 256])
+        elif not maze:
             # The zoo's FetchReach protocol, every algorithm alike
             assert (entry["batch_size"], entry["learning_starts"], entry["gamma"]) == (256, 1000, 0.95)
             # FetchPush's networks are wider, every algorithm alike
@@ -274,7 +285,7 @@ def test_goal_configs(config):
         else:
             # The suite's PointMaze networks, every algorithm alike
             assert eval(entry["policy_kwargs"])["net_arch"] == [256, 256]
-        assert entry.get("normalize", False) == (env_id != suite.TASKS[suite.RANDOM_GOAL_LAKE].env_id)
+        assert entry.get("normalize", False) == (env_id not in goal_lakes)
         wrapper = entry.get("env_wrapper")
         if config == "rfpg_goals":
             # RFPG relabels with its own buffer, the default for Dict observations; w within PointMaze's own 0.45

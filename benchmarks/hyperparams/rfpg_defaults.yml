@@ -37,6 +37,12 @@ ContinuousFrozenLakeGoal-v0:
   env_kwargs:
     start: random
 
+ContinuousFrozenLakeGoal8x8-v0:
+  n_timesteps: 50000
+  policy: 'MultiInputPolicy'
+  env_kwargs:
+    start: random
+
 PointMaze_Medium-v3: &point-maze
   n_timesteps: 100000
   policy: 'MultiInputPolicy'

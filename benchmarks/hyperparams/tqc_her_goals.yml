@@ -44,3 +44,15 @@ PointMaze_UMaze-v3: &point-maze
 PointMaze_Medium-v3:
   <<: *point-maze
   n_timesteps: 100000
+
+# The goal lake on the 8x8 map, goals up to about 50 steps away: the suite's PointMaze settings (gamma 0.99, lr 3e-4,
+# [256, 256]) on the lake's own observations, as on the 4x4 lake
+ContinuousFrozenLakeGoal8x8-v0:
+  <<: *zoo-fetch-reach
+  n_timesteps: 50000
+  normalize: False
+  gamma: 0.99
+  learning_rate: 0.0003
+  policy_kwargs: "dict(net_arch=[256, 256], n_critics=2)"
+  env_kwargs:
+    start: random

@@ -69,12 +69,13 @@ RANDOM_LAKES = {
 SMOKE_LAKE = "RandomLake4x4-map0-speed0.5"
 # Goal-conditioned tasks: the 4x4 goal lake with a new random goal (a frozen cell) in every episode, and
 # Gymnasium-Robotics' FetchReach and PointMaze (a new start and goal cell in every episode; the episode ends at the goal)
-RANDOM_GOAL_LAKE = "RandomGoalLake4x4"
+RANDOM_GOAL_LAKE, RANDOM_GOAL_LAKE8 = "RandomGoalLake4x4", "RandomGoalLake8x8"
 POINT_MAZE_UMAZE, POINT_MAZE_MEDIUM = "PointMazeUMaze", "PointMazeMedium"
 TASKS: dict[str, Task] = {
     **RANDOM_LAKES,
     SMOKE_LAKE: random_lake(4, 0, 0.5),
     RANDOM_GOAL_LAKE: Task("ContinuousFrozenLakeGoal-v0", {"goal": "random"}),
+    RANDOM_GOAL_LAKE8: Task("ContinuousFrozenLakeGoal8x8-v0", {"goal": "random"}),
     POINT_MAZE_UMAZE: Task("PointMaze_UMaze-v3", {"continuing_task": False}),
     POINT_MAZE_MEDIUM: Task("PointMaze_Medium-v3", {"continuing_task": False}),
 }
@@ -243,6 +244,9 @@ GOAL_ALGORITHMS = ("rfpg_goals", "rfpg_goals_no_relabelling", "rfpg_goals_learne
 GOAL_TASK_STEPS = {
     FETCH_REACH: 20_000,
     RANDOM_GOAL_LAKE: 20_000,
+    # Goals up to about 50 steps (14 cells) from the fixed start: the 8x8 lake's 40k steps and a quarter more for its many
+    # goals
+    RANDOM_GOAL_LAKE8: 50_000,
     POINT_MAZE_UMAZE: 30_000,
     POINT_MAZE_MEDIUM: 100_000,
     FETCH_PUSH: 50_000,
@@ -366,9 +370,9 @@ SUITES = {
     # Far goals: RFPG's defaults with and without waypoints, against SAC and TQC + HER (the goal suites' runs, shared)
     "mazes": Suite(
         ("rfpg_defaults", "rfpg_waypoints", "sac_her_goals", "tqc_her_goals"),
-        (POINT_MAZE_MEDIUM,),
+        (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8),
         (0, 1, 2, 3, 4),
-        {POINT_MAZE_MEDIUM: GOAL_TASK_STEPS[POINT_MAZE_MEDIUM]},
+        {env_id: GOAL_TASK_STEPS[env_id] for env_id in (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8)},
         n_evaluations=10,
         eval_episodes=30,
     ),
