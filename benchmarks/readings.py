@@ -33,11 +33,19 @@ class AblatedRFPG(RFPG):
     the model is built (and saved with it).
 
     :param args: ``RFPG``'s positional arguments
+    :param waypoints_in_training: with ``waypoints=True``, the actions of training head for the waypoints too
+        (``WaypointPlanner``'s ``in_training``), not only the deterministic ones
     :param kwargs: ``RFPG``'s keyword arguments and any of ``READINGS``
     """
 
-    def __init__(self, *args: Any, **kwargs: Any):
+    def __init__(self, *args: Any, waypoints_in_training: bool = False, **kwargs: Any):
         kwargs, readings = split_readings(kwargs)
         for key, value in readings.items():
             setattr(self, key, value)
+        self.waypoints_in_training = waypoints_in_training
         super().__init__(*args, **kwargs)
+
+    def _create_aliases(self) -> None:
+        super()._create_aliases()
+        if self.planner is not None:
+            self.planner.in_training = self.waypoints_in_training

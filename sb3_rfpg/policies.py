@@ -184,8 +184,9 @@ class RFPGPolicy(BasePolicy):
         self.standardize_deltas = standardize_deltas
         # The flat vector that the networks see, from a goal env's Dict
         self.goal_layout = GoalLayout(observation_space) if isinstance(observation_space, spaces.Dict) else None
-        # Replaces the desired goal of flat goal-conditioned observations before a deterministic action (RFPG's waypoints)
-        self.goal_planner: Callable[[th.Tensor], th.Tensor] | None = None
+        # Replaces the desired goal of flat goal-conditioned observations before an action, given whether it is
+        # deterministic (RFPG's waypoints)
+        self.goal_planner: Callable[[th.Tensor, bool], th.Tensor] | None = None
         flat_space = observation_space if self.goal_layout is None else self.goal_layout.flat_space
         # The space the networks normalise with and the prediction network clips to
         self.network_observation_space = flat_space
@@ -286,8 +287,8 @@ class RFPGPolicy(BasePolicy):
         if isinstance(observation, dict):
             assert self.goal_layout is not None
             observation = self.goal_layout.flatten(observation)
-            if deterministic and self.goal_planner is not None:
-                observation = self.goal_planner(observation)
+            if self.goal_planner is not None:
+                observation = self.goal_planner(observation, deterministic)
         actor = self.actor_target if deterministic and self.predict_with_target else self.actor
         return actor(observation)
 

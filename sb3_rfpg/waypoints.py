@@ -19,6 +19,9 @@ from sb3_rfpg.imagination import Imagination
 # After how many of RFPG's train() calls (5,000 env steps by default) the planner's nodes are drawn again from the
 # stored states
 WAYPOINT_NODES_EVERY = 2_500
+# After how many train() calls (1,000 env steps by default) the graph that plans the actions of training (``in_training``)
+# is built again from G; a plan of a deterministic action builds it after every update of G
+TRAINING_GRAPH_EVERY = 500
 # How many edges one batch of imagined rollouts checks for failures
 CROSSING_BATCH = 8_192
 
@@ -149,6 +152,9 @@ class WaypointPlanner:
     :param max_edge: the longest edge kept, in steps
     :param min_distance: the distance to a goal, in steps, beyond which it is planned for (the defaults measured on
         PointMaze Medium: docs/research/goal_tasks.md)
+    :param in_training: also plan the actions that collect the experience (before exploration replaces any), on a graph
+        built again every ``TRAINING_GRAPH_EVERY`` updates; False: deterministic actions only, and training is the same
+        as without waypoints
     """
 
     def __init__(
@@ -158,6 +164,7 @@ class WaypointPlanner:
         n_nodes: int = 200,
         max_edge: float = 60.0,
         min_distance: float = 60.0,
+        in_training: bool = False,
     ):
         assert imagination.policy.goal_layout is not None, "waypoints need a goal-conditioned policy"
         self.policy = imagination.policy
@@ -167,10 +174,14 @@ class WaypointPlanner:
         self.n_nodes = n_nodes
         self.max_edge = max_edge
         self.min_distance = min_distance
+        self.in_training = in_training
         self.nodes = None if nodes is None else th.as_tensor(nodes, device=self.policy.device)
         # The nodes as an array, to save with the model (copied once per draw, not at every update)
         self._saved_nodes = nodes
         self.graph: WaypointGraph | None = None
+        # The graph that plans the actions of training, and the updates of G since it was built
+        self._training_graph: WaypointGraph | None = None
+        self._training_graph_age = 0
         self._n_updates = 0
 
     def steps(self, observations: th.Tensor) -> th.Tensor:
@@ -184,7 +195,7 @@ class WaypointPlanner:
         achieved = states[:, self.layout.achieved]
         self.nodes = states[farthest_points(achieved, self.n_nodes)].clone()
         self._saved_nodes = self.nodes.cpu().numpy()
-        self.graph = None
+        self.graph = self._training_graph = None
 
     def update(self, replay_buffer: ReplayBuffer, env: VecNormalize | None = None) -> np.ndarray:
         """
@@ -195,6 +206,7 @@ class WaypointPlanner:
         :return: the nodes, shape (n_nodes, obs_dim), to save with the model
         """
         self.graph = None
+        self._training_graph_age += 1
         if self.nodes is None or self._n_updates % WAYPOINT_NODES_EVERY == 0:
             # Drawn with NumPy's global generator, as SB3's buffers draw, and without moving it on: planning leaves the
             # training run as it is without waypoints
@@ -229,6 +241,8 @@ class WaypointPlanner:
         assert self.state_quantities is not None
         flat_lengths = lengths.flatten()
         edges = (flat_lengths <= self.max_edge).nonzero().squeeze(1)
+        # Shortest first, so that a batch imagines about as many steps as its edges are long
+        edges = edges[flat_lengths[edges].argsort()]
         crossed = th.zeros_like(flat_lengths, dtype=th.bool)
         with th.no_grad():
             for batch in edges.split(CROSSING_BATCH) if len(edges) else ():
@@ -238,19 +252,33 @@ class WaypointPlanner:
                     obs = self.policy.predictor(obs, self.policy.actor(obs))
                     w = self.state_quantities(obs).squeeze(1)
                     failed |= ~ended & (w < 0) & (step < n_steps)
-                    ended |= w != 0
+                    ended |= (w != 0) | (step + 1 >= n_steps)
+                    if ended.all():
+                        break
                 crossed[batch] = failed
         return crossed.reshape(lengths.shape)
 
-    def retarget(self, observations: th.Tensor) -> th.Tensor:
-        """
-        The flat ``observations`` (shape (batch, obs_dim)) with each far goal replaced by its next waypoint's achieved
-        goal (a new tensor; the same values where no goal is planned for, or before any node is known).
-        """
-        if self.nodes is None:
-            return observations
+    def current_graph(self) -> WaypointGraph:
+        """The graph over the nodes from G-target as it is now, built where G has changed since the last one."""
         if self.graph is None:
             self.graph = self._build()
+        return self.graph
+
+    def training_graph(self) -> WaypointGraph:
+        """The graph that plans the actions of training: the current one, at most ``TRAINING_GRAPH_EVERY`` updates old."""
+        if self._training_graph is None or self._training_graph_age >= TRAINING_GRAPH_EVERY:
+            self._training_graph, self._training_graph_age = self.current_graph(), 0
+        return self._training_graph
+
+    def retarget(self, observations: th.Tensor, deterministic: bool = True) -> th.Tensor:
+        """
+        The flat ``observations`` (shape (batch, obs_dim)) with each far goal replaced by its next waypoint's achieved
+        goal (a new tensor; the same values where no goal is planned for, before any node is known, and for the actions
+        of training unless ``in_training``).
+        """
+        if self.nodes is None or not (deterministic or self.in_training):
+            return observations
+        graph = self.current_graph() if deterministic else self.training_graph()
         batch, n = len(observations), len(self.nodes)
         goals = self.nodes[:, self.layout.achieved]
         # Each state towards every node's achieved goal, and every node's state towards each state's goal
@@ -260,7 +288,7 @@ class WaypointPlanner:
         from_nodes[:, self.layout.desired] = observations[:, self.layout.desired].repeat_interleave(n, dim=0)
         steps = self.steps(th.cat([observations, towards_nodes, from_nodes]))
         direct, to_nodes, to_goal = steps[:batch], steps[batch : batch + batch * n], steps[batch + batch * n :]
-        waypoints = self.graph.next_waypoints(to_nodes.reshape(batch, n), to_goal.reshape(batch, n), direct, self.min_distance)
+        waypoints = graph.next_waypoints(to_nodes.reshape(batch, n), to_goal.reshape(batch, n), direct, self.min_distance)
         planned = waypoints.nodes >= 0
         retargeted = observations.clone()
         retargeted[planned, self.layout.desired] = goals[waypoints.nodes[planned]]

@@ -1,6 +1,8 @@
+import gymnasium as gym
 import pytest
 import torch as th
 from helpers import ENV_ID, TINY
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from benchmarks import ablation
 from benchmarks.readings import AblatedRFPG
@@ -25,3 +27,12 @@ def test_every_variant_builds_a_model():
     # Every arm's keyword arguments are the algorithm's: an option that RFPG no longer has fails here
     for variant in ablation.VARIANTS:
         AblatedRFPG("MlpPolicy", ENV_ID, **{**TINY, **ablation.variant_kwargs(variant)})
+
+
+def test_waypoints_in_training_are_saved_with_the_model(tmp_path):
+    env = DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random")])
+    model = AblatedRFPG("MultiInputPolicy", env, waypoints=True, waypoints_in_training=True, **TINY)
+    assert model.planner.in_training and not AblatedRFPG("MultiInputPolicy", env, waypoints=True).planner.in_training
+    model.learn(200)
+    model.save(tmp_path / "model")
+    assert AblatedRFPG.load(tmp_path / "model", env=env).planner.in_training

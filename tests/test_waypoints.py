@@ -9,7 +9,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import sb3_rfpg_envs  # noqa: F401
 from sb3_rfpg import RFPG
-from sb3_rfpg.waypoints import WaypointGraph, shortest_paths, steps_from_values
+from sb3_rfpg.waypoints import TRAINING_GRAPH_EVERY, WaypointGraph, shortest_paths, steps_from_values
 
 INF = math.inf
 
@@ -111,6 +111,24 @@ def test_far_goals_are_retargeted_to_a_waypoint():
     waypoint = retargeted[0, layout.desired]
     assert waypoint[1] == 0.0 and 0.0 < waypoint[0] <= 6.0
     assert th.equal(retargeted[1], observations[1]) and th.equal(retargeted[0, :4], observations[0, :4])
+    # The actions of training keep their goal, unless the planner plans them too
+    assert th.equal(planner.retarget(observations, deterministic=False), observations)
+    planner.in_training = True
+    assert th.equal(planner.retarget(observations, deterministic=False), retargeted)
+
+
+def test_the_training_graph_is_built_again_every_so_often():
+    model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True, **TINY)
+    model.learn(200)
+    planner = model.planner
+    planner.in_training = True
+    graph = planner.training_graph()
+    # G changes at every update: a deterministic plan builds a new graph, the actions of training keep theirs
+    model.train(gradient_steps=1, batch_size=32)
+    assert planner.current_graph() is not graph and planner.training_graph() is graph
+    for _ in range(TRAINING_GRAPH_EVERY - 1):
+        planner.update(model.replay_buffer)
+    assert planner.training_graph() is not graph and planner.training_graph() is planner.current_graph()
 
 
 class TowardsTheGoal(th.nn.Module):

@@ -162,6 +162,13 @@ ALGORITHMS = {
     "rfpg_defaults": Algorithm("RFPG (defaults)", "rfpg", "rfpg_defaults.yml"),
     # The same with waypoints towards far goals (sb3_rfpg.waypoints): trained as the defaults, evaluated with a plan
     "rfpg_waypoints": Algorithm("RFPG (defaults, waypoints)", "rfpg", "rfpg_defaults.yml", {"waypoints": "True"}),
+    # ... and the actions of training head for the waypoints too, so that far goals are reached and learned in training
+    "rfpg_waypoints_training": Algorithm(
+        "RFPG (defaults, waypoints in training too)",
+        "rfpg_ablation",
+        "rfpg_defaults.yml",
+        {"waypoints": "True", "waypoints_in_training": "True"},
+    ),
     "rfpg_goals_no_relabelling": Algorithm(
         "RFPG (no relabelling)", "rfpg", "rfpg_goals.yml", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
     ),
@@ -367,9 +374,10 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=10,
     ),
-    # Far goals: RFPG's defaults with and without waypoints, against SAC and TQC + HER (the goal suites' runs, shared)
+    # Far goals: RFPG's defaults without waypoints, with them at evaluation and in training too, against SAC and TQC + HER
+    # (the goal suites' runs, shared)
     "mazes": Suite(
-        ("rfpg_defaults", "rfpg_waypoints", "sac_her_goals", "tqc_her_goals"),
+        ("rfpg_defaults", "rfpg_waypoints", "rfpg_waypoints_training", "sac_her_goals", "tqc_her_goals"),
         (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8),
         (0, 1, 2, 3, 4),
         {env_id: GOAL_TASK_STEPS[env_id] for env_id in (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8)},
