@@ -61,6 +61,11 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG (relabelled goals)": (RFPG, GOAL_ENV),
     # Deterministic actions towards far goals head for a waypoint of a graph over stored states (sb3_rfpg.waypoints)
     "RFPG (relabelled goals, waypoints)": (RFPG, {**GOAL_ENV, "waypoints": True}),
+    # ... and the actions of training too, on a graph built again every 1,000 env steps
+    "RFPG (relabelled goals, waypoints in training)": (
+        AblatedRFPG,
+        {**GOAL_ENV, "waypoints": True, "waypoints_in_training": True},
+    ),
     # FetchReach's config (rfpg_goals.yml): a gradient step per env step, the one-step value target, the normalised
     # observation without Fourier features
     "RFPG (relabelled goals, FetchReach's settings)": (
