@@ -23,7 +23,7 @@ from sb3_rfpg.imagination import Imagination
 from sb3_rfpg.model_file import check_model_file
 from sb3_rfpg.policies import Actor, MlpPolicy, MultiInputPolicy, RFPGPolicy, ValueNet
 from sb3_rfpg.targets import TrainingBatch, outcome_bounded
-from sb3_rfpg.waypoints import WaypointPlanner
+from sb3_rfpg.waypoints import WaypointPlanner, time_limit
 from sb3_rfpg.world_model import PredictionNet
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
@@ -195,8 +195,10 @@ class RFPG(OffPolicyAlgorithm):
         self.target_batch_size = target_batch_size
         self.random_action_repeat = random_action_repeat
         self.waypoints = waypoints
-        # The waypoint planner's nodes, saved with the model (its graph is built again from the loaded G)
+        # The waypoint planner's nodes and the env's time limit, of which its thresholds are shares, saved with the model
+        # (its graph is built again from the loaded G)
         self._waypoint_nodes: np.ndarray | None = None
+        self._episode_steps = time_limit(self.env) if waypoints else None
         self.observation_statistics: RunningMeanStd | None = None
         # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
         self._outcome_known = False
@@ -258,8 +260,9 @@ class RFPG(OffPolicyAlgorithm):
             self.target_noise_clip,
             state_quantities=self._imagined_state_quantities if goal_w else None,
         )
-        self.planner = WaypointPlanner(self.imagination, self._waypoint_nodes) if self.waypoints else None
-        if self.planner is not None:
+        self.planner = None
+        if self.waypoints:
+            self.planner = WaypointPlanner(self.imagination, self._waypoint_nodes, self._episode_steps)
             self.policy.goal_planner = self.planner.retarget
 
     def _imagined_state_quantities(self, states: th.Tensor) -> th.Tensor:
@@ -370,10 +373,7 @@ class RFPG(OffPolicyAlgorithm):
         return actor_loss
 
     def _prepare_networks(self) -> None:
-        """
-        Before the gradient steps: the standardisation from the statistics so far, P's scale of changes (before the first
-        step, with ``standardize_deltas``) and the waypoint graph's update.
-        """
+        """Before the gradient steps: the standardisation, P's scale of changes (``standardize_deltas``), the waypoints."""
         if self.observation_statistics is not None:
             self.policy.standardize_unbounded(self.observation_statistics)
         if self._n_updates == 0 and self.predictor.delta_scale is not None:

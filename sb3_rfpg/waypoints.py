@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 import torch as th
 from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from sb3_rfpg.imagination import Imagination
 
@@ -24,6 +24,17 @@ WAYPOINT_NODES_EVERY = 2_500
 TRAINING_GRAPH_EVERY = 500
 # How many edges one batch of imagined rollouts checks for failures
 CROSSING_BATCH = 8_192
+# The reach of a plan as shares of the episode's time limit: a goal further than PLAN_BEYOND of it is planned for,
+# through edges of at most LONGEST_EDGE of it (60 and 40 steps of PointMaze Medium's 600, 20 and 13 of the 8x8 goal
+# lake's 200: docs/research/goal_tasks.md, "The reach of a plan"); the time limit assumed where the env has none
+PLAN_BEYOND, LONGEST_EDGE = 1 / 10, 1 / 15
+DEFAULT_TIME_LIMIT = 600
+
+
+def time_limit(env: VecEnv | None) -> int | None:
+    """The time limit of ``env``'s episodes, its registered ``max_episode_steps`` (None where it has none)."""
+    spec = None if env is None else env.get_attr("spec", indices=0)[0]
+    return None if spec is None else spec.max_episode_steps
 
 
 def steps_from_values(values: th.Tensor, gamma: float) -> th.Tensor:
@@ -148,10 +159,12 @@ class WaypointPlanner:
         flat observation): G-target's values under its discount are the distances, and an edge whose rollout through P
         meets w = -1 under its ``state_quantities`` is removed (``crossings``; none is where it has none)
     :param nodes: the nodes to start from (a saved model's), flat states of shape (n, obs_dim); None: none yet
+    :param episode_steps: the time limit of the env's episodes (``time_limit``; None: ``DEFAULT_TIME_LIMIT``), of which
+        the thresholds below are shares
     :param n_nodes: the most remembered states in the graph
-    :param max_edge: the longest edge kept, in steps
-    :param min_distance: the distance to a goal, in steps, beyond which it is planned for (the defaults measured on
-        PointMaze Medium: docs/research/goal_tasks.md)
+    :param max_edge: the longest edge kept, in steps (None: ``LONGEST_EDGE`` of the time limit)
+    :param min_distance: the distance to a goal, in steps, beyond which it is planned for (None: ``PLAN_BEYOND`` of the
+        time limit)
     :param in_training: also plan the actions that collect the experience (before exploration replaces any), on a graph
         built again every ``TRAINING_GRAPH_EVERY`` updates; False: deterministic actions only, and training is the same
         as without waypoints
@@ -161,9 +174,10 @@ class WaypointPlanner:
         self,
         imagination: Imagination,
         nodes: np.ndarray | None = None,
+        episode_steps: int | None = None,
         n_nodes: int = 200,
-        max_edge: float = 60.0,
-        min_distance: float = 60.0,
+        max_edge: float | None = None,
+        min_distance: float | None = None,
         in_training: bool = False,
     ):
         assert imagination.policy.goal_layout is not None, "waypoints need a goal-conditioned policy"
@@ -172,8 +186,9 @@ class WaypointPlanner:
         self.gamma = imagination.gamma
         self.state_quantities = imagination.state_quantities
         self.n_nodes = n_nodes
-        self.max_edge = max_edge
-        self.min_distance = min_distance
+        limit = DEFAULT_TIME_LIMIT if episode_steps is None else episode_steps
+        self.max_edge = LONGEST_EDGE * limit if max_edge is None else max_edge
+        self.min_distance = PLAN_BEYOND * limit if min_distance is None else min_distance
         self.in_training = in_training
         self.nodes = None if nodes is None else th.as_tensor(nodes, device=self.policy.device)
         # The nodes as an array, to save with the model (copied once per draw, not at every update)

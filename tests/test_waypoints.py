@@ -7,9 +7,15 @@ import torch as th
 from helpers import ENV_ID, TINY, nested_equal
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-import sb3_rfpg_envs  # noqa: F401
 from sb3_rfpg import RFPG
-from sb3_rfpg.waypoints import TRAINING_GRAPH_EVERY, WaypointGraph, shortest_paths, steps_from_values
+from sb3_rfpg.waypoints import (
+    TRAINING_GRAPH_EVERY,
+    WaypointGraph,
+    shortest_paths,
+    steps_from_values,
+    time_limit,
+)
+from sb3_rfpg_envs import GoalFrozenLakeEnv
 
 INF = math.inf
 
@@ -85,6 +91,18 @@ def goal_lake(**kwargs) -> DummyVecEnv:
     return DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random", **kwargs)])
 
 
+def test_the_reach_of_a_plan_is_a_share_of_the_time_limit():
+    assert time_limit(goal_lake()) == 100
+    # 200 steps per episode on the 8x8 goal lake: goals beyond 20 steps are planned for, through edges of up to 13
+    lake8 = DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal8x8-v0", goal="random")])
+    planner = RFPG("MultiInputPolicy", lake8, waypoints=True).planner
+    assert (planner.min_distance, planner.max_edge) == pytest.approx((20.0, 13.33), abs=0.01)
+    # An env with no registered time limit: PointMaze Medium's 600 steps, 60 and 40
+    assert time_limit(DummyVecEnv([lambda: GoalFrozenLakeEnv(goal="random")])) is None
+    planner = RFPG("MultiInputPolicy", DummyVecEnv([lambda: GoalFrozenLakeEnv(goal="random")]), waypoints=True).planner
+    assert (planner.min_distance, planner.max_edge) == pytest.approx((60.0, 40.0))
+
+
 def test_waypoints_need_a_goal_task():
     with pytest.raises(ValueError, match="waypoints=True plans towards goals"):
         RFPG("MlpPolicy", ENV_ID, waypoints=True)
@@ -94,6 +112,8 @@ def test_far_goals_are_retargeted_to_a_waypoint():
     model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True)
     planner = model.planner
     layout = model.policy.goal_layout
+    # The thresholds of a 600-step episode: goals beyond 60 steps are planned for, through edges of up to 40
+    planner.min_distance, planner.max_edge = 60.0, 40.0
 
     # A hand-set G: 10 steps per unit of distance up to 6 units, unknown (200 steps) beyond
     def steps(observations):
@@ -162,6 +182,7 @@ def test_an_edge_whose_rollout_meets_a_hole_is_removed():
     layout = model.policy.goal_layout
     model.policy.actor, model.policy.predictor = TowardsTheGoal(layout), Moves(layout)
     planner = model.planner
+    planner.max_edge = 10.0
     # Cell centres (x, y) of the 4x4 map: the straight way from 0 to 1 crosses the hole at (1.5, 1.5); row 0 is frozen
     positions = th.tensor([[0.5, 1.5], [2.5, 1.5], [0.5, 0.5], [2.5, 0.5]])
     states = th.zeros((4, layout.flat_space.shape[0]))
@@ -197,8 +218,10 @@ def test_waypoint_nodes_save_and_load_and_the_graph_is_built_again(tmp_path):
     actions = model.predict(observations, deterministic=True)[0]
     edges = model.planner.graph.edges
     model.save(tmp_path / "model")
-    loaded = RFPG.load(tmp_path / "model", env=goal_lake())
+    loaded = RFPG.load(tmp_path / "model")
     assert th.equal(loaded.planner.nodes, model.planner.nodes) and loaded.planner.graph is None
+    # The thresholds come from the saved model, not from an env (there is none here)
+    assert loaded.planner.min_distance == model.planner.min_distance == 10.0
     np.testing.assert_array_equal(loaded.predict(observations, deterministic=True)[0], actions)
     # Built again from the loaded G, not unpickled
     assert loaded.planner.graph is not None and th.equal(loaded.planner.graph.edges, edges)

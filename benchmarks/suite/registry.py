@@ -374,10 +374,9 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=10,
     ),
-    # Far goals: RFPG's defaults without waypoints, with them at evaluation and in training too, against SAC and TQC + HER
-    # (the goal suites' runs, shared)
+    # Far goals: RFPG's defaults with and without waypoints, against SAC and TQC + HER (the goal suites' runs, shared)
     "mazes": Suite(
-        ("rfpg_defaults", "rfpg_waypoints", "rfpg_waypoints_training", "sac_her_goals", "tqc_her_goals"),
+        ("rfpg_defaults", "rfpg_waypoints", "sac_her_goals", "tqc_her_goals"),
         (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8),
         (0, 1, 2, 3, 4),
         {env_id: GOAL_TASK_STEPS[env_id] for env_id in (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8)},
