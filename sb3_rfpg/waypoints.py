@@ -157,7 +157,7 @@ class WaypointPlanner:
 
     :param imagination: the rollouts of a goal-conditioned policy (whose ``goal_layout`` says where the goals lie in a
         flat observation): G-target's values under its discount are the distances, and an edge whose rollout through P
-        meets w = -1 under its ``state_quantities`` is removed (``crossings``; none is where it has none)
+        meets w = -1 under its ``state_quantities`` is removed (``crossings``; no edge is checked without them)
     :param nodes: the nodes to start from (a saved model's), flat states of shape (n, obs_dim); None: none yet
     :param episode_steps: the time limit of the env's episodes (``time_limit``; None: ``DEFAULT_TIME_LIMIT``), of which
         the thresholds below are shares
