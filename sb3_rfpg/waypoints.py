@@ -260,13 +260,15 @@ class WaypointPlanner:
         edges = edges[flat_lengths[edges].argsort()]
         crossed = th.zeros_like(flat_lengths, dtype=th.bool)
         with th.no_grad():
-            for batch in edges.split(CROSSING_BATCH) if len(edges) else ():
+            # (split gives one empty batch where there is no edge)
+            for batch in edges.split(CROSSING_BATCH) if len(edges) > 0 else ():
                 obs, n_steps = pairs[batch], flat_lengths[batch].ceil()
                 failed, ended = th.zeros_like(n_steps, dtype=th.bool), th.zeros_like(n_steps, dtype=th.bool)
                 for step in range(int(n_steps.max().item())):
                     obs = self.policy.predictor(obs, self.policy.actor(obs))
                     w = self.state_quantities(obs).squeeze(1)
-                    failed |= ~ended & (w < 0) & (step < n_steps)
+                    # A rollout still going has taken no more steps than its edge is long
+                    failed |= ~ended & (w < 0)
                     ended |= (w != 0) | (step + 1 >= n_steps)
                     if ended.all():
                         break
