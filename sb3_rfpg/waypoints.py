@@ -11,14 +11,16 @@ from typing import NamedTuple
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from sb3_rfpg.buffers import StateQuantityReplayBuffer
 from sb3_rfpg.imagination import Imagination
 
-# After how many of RFPG's train() calls (5,000 env steps by default) the planner's nodes are drawn again from the
-# stored states
+# After how many of RFPG's train() calls (5,000 env steps by default) the planner's nodes are drawn again, from the
+# states of the last RECENT_EPISODES time limits of env steps: the current policy's (docs/research/goal_tasks.md,
+# "Nodes from recent experience")
 WAYPOINT_NODES_EVERY = 2_500
+RECENT_EPISODES = 10
 # After how many train() calls (1,000 env steps by default) the graph that plans the actions of training (``in_training``)
 # is built again from G; a plan of a deterministic action builds it after every update of G
 TRAINING_GRAPH_EVERY = 500
@@ -186,7 +188,7 @@ class WaypointPlanner:
         self.gamma = imagination.gamma
         self.state_quantities = imagination.state_quantities
         self.n_nodes = n_nodes
-        limit = DEFAULT_TIME_LIMIT if episode_steps is None else episode_steps
+        self.episode_steps = limit = DEFAULT_TIME_LIMIT if episode_steps is None else episode_steps
         self.max_edge = LONGEST_EDGE * limit if max_edge is None else max_edge
         self.min_distance = PLAN_BEYOND * limit if min_distance is None else min_distance
         self.in_training = in_training
@@ -212,10 +214,10 @@ class WaypointPlanner:
         self._saved_nodes = self.nodes.cpu().numpy()
         self.graph = self._training_graph = None
 
-    def update(self, replay_buffer: ReplayBuffer, env: VecNormalize | None = None) -> np.ndarray:
+    def update(self, replay_buffer: StateQuantityReplayBuffer, env: VecNormalize | None = None) -> np.ndarray:
         """
         After an update of G: the graph is built again at the next plan, and every ``WAYPOINT_NODES_EVERY`` calls the
-        nodes are drawn again from the states that ``replay_buffer`` stores.
+        nodes are drawn again from the ``recent_states`` that ``replay_buffer`` stores.
 
         :param env: the ``VecNormalize`` whose normalisation the stored states are read in, if any
         :return: the nodes, shape (n_nodes, obs_dim), to save with the model
@@ -223,15 +225,25 @@ class WaypointPlanner:
         self.graph = None
         self._training_graph_age += 1
         if self.nodes is None or self._n_updates % WAYPOINT_NODES_EVERY == 0:
-            # Drawn with NumPy's global generator, as SB3's buffers draw, and without moving it on: planning leaves the
-            # training run as it is without waypoints
-            generator_state = np.random.get_state()
-            stored = replay_buffer.sample(min(replay_buffer.size(), 10 * self.n_nodes), env=env)
-            np.random.set_state(generator_state)
-            self.set_nodes(stored.observations)
+            self.set_nodes(self.recent_states(replay_buffer, env))
         self._n_updates += 1
         assert self._saved_nodes is not None
         return self._saved_nodes
+
+    def recent_states(self, replay_buffer: StateQuantityReplayBuffer, env: VecNormalize | None = None) -> th.Tensor:
+        """
+        The flat states of the last ``RECENT_EPISODES`` time limits of env steps that ``replay_buffer`` stores, over all
+        its envs: those of the current policy and its exploration, which G measures best. Read in order, with no draw,
+        so that planning leaves the training run's generators as they are.
+        """
+        n_stored = replay_buffer.buffer_size if replay_buffer.full else replay_buffer.pos
+        n_envs = replay_buffer.n_envs
+        n_recent = min(n_stored, -(-RECENT_EPISODES * self.episode_steps // n_envs))
+        positions = (replay_buffer.pos - 1 - np.arange(n_recent)) % replay_buffer.buffer_size
+        samples = replay_buffer._get_samples(
+            np.repeat(positions, n_envs), env=env, env_indices=np.tile(np.arange(n_envs), n_recent)
+        )
+        return samples.observations
 
     def _build(self) -> WaypointGraph:
         assert self.nodes is not None

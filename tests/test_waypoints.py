@@ -9,6 +9,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_rfpg import RFPG
 from sb3_rfpg.waypoints import (
+    RECENT_EPISODES,
     TRAINING_GRAPH_EVERY,
     WaypointGraph,
     shortest_paths,
@@ -149,6 +150,22 @@ def test_the_training_graph_is_built_again_every_so_often():
     for _ in range(TRAINING_GRAPH_EVERY - 1):
         planner.update(model.replay_buffer)
     assert planner.training_graph() is not graph and planner.training_graph() is planner.current_graph()
+
+
+def test_the_nodes_come_from_the_most_recent_states():
+    model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True, **TINY)
+    model.learn(400)
+    planner, buffer = model.planner, model.replay_buffer
+    # A 3-step time limit: the last RECENT_EPISODES * 3 stored states, newest first
+    planner.episode_steps = 3
+    recent = buffer.observations[buffer.pos - RECENT_EPISODES * 3 : buffer.pos, 0]
+    np.testing.assert_array_equal(planner.recent_states(buffer).numpy(), recent[::-1])
+    # Older states, moved far away, are no nodes
+    buffer.observations[: buffer.pos - RECENT_EPISODES * 3] = 99.0
+    planner._n_updates = 0
+    planner.update(buffer)
+    nodes = planner.nodes.numpy()
+    assert len(nodes) > 1 and all((node == recent).all(axis=1).any() for node in nodes)
 
 
 class TowardsTheGoal(th.nn.Module):
