@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 import torch as th
 
-from benchmarks import planner, speed, suite
+from benchmarks import speed, suite
 from benchmarks.goal_envs import IsSuccessInfoWrapper
+from benchmarks.studies import planner
 from benchmarks.suite.plots import plot_training_success
 from benchmarks.suite.results import MEASURES
 from sb3_rfpg import RFPG
@@ -421,7 +422,7 @@ class _FailsAfterThreeSteps(gym.Env):
 
 def test_action_spread():
     # With G = 0 everywhere no action moves it, and its error at step t is gamma^(3 - t): median gamma^2
-    from benchmarks.action_spread import action_spread
+    from benchmarks.studies.action_spread import action_spread
 
     model = RFPG("MlpPolicy", _FailsAfterThreeSteps(), policy_kwargs=dict(net_arch=[8]), seed=0)
     for parameter in model.policy.value_net.parameters():
@@ -435,7 +436,7 @@ def test_action_spread():
 
 def test_model_error_pieces():
     # The transitions are whole episodes, and the flight is where no leg touches and the lander is above 0.25
-    from benchmarks.model_error import collect, in_flight, train_predictor
+    from benchmarks.studies.model_error import collect, in_flight, train_predictor
 
     observations, actions, next_observations = collect(50, 0.3, 0, np.random.default_rng(0))
     assert len(observations) == len(actions) == len(next_observations) >= 50

@@ -6,7 +6,7 @@ a zeta distribution, up to 100 steps). The lakes are the registered ones, from t
 an open lake with no holes (``OPEN_LAKE``), whose goal in the far corner no random walk of single steps reaches in its
 150 steps. Writes ``benchmarks/results/random_policy.md``::
 
-    python -m benchmarks.random_policy --episodes 2000
+    python -m benchmarks.studies.random_policy --episodes 2000
 """
 
 import argparse
@@ -80,13 +80,13 @@ def random_policy_outcomes(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=2000)
-    parser.add_argument("--output", type=Path, default=Path(__file__).parent / "results" / "random_policy.md")
+    parser.add_argument("--output", type=Path, default=Path(__file__).parents[1] / "results" / "random_policy.md")
     args = parser.parse_args()
 
     lines = [
         f"# Random policies ({args.episodes} episodes each, 10 % slip, default speed)",
         "",
-        "Written by `python -m benchmarks.random_policy`. Uniform: a uniformly random action at every step; held: "
+        "Written by `python -m benchmarks.studies.random_policy`. Uniform: a uniformly random action at every step; held: "
         f"each uniformly random action held for min(zeta(2), {HELD_STEPS}) steps, as in RFPG's all-random phase. "
         "The open lake is `ContinuousFrozenLake-v0` with `desc` a 6x6 map with no holes (start and goal in opposite "
         f"corners) and {OPEN_LAKE['max_episode_steps']} steps per episode.",

@@ -3,8 +3,8 @@ Waypoints at evaluation only, on a trained goal-conditioned RFPG model of PointM
 deterministic policy without and with a plan through a graph over states it visited (``sb3_rfpg.waypoints``'s rule),
 for a few settings. Prints its results::
 
-    python -m benchmarks.waypoint_probe MODEL.zip N_NODES MAX_EDGES N_EPISODES MIN_DISTANCE LOOKAHEAD [--skip-base]
-    python -m benchmarks.waypoint_probe model.zip 200 40,60 60 60 1
+    python -m benchmarks.studies.waypoint_probe MODEL.zip N_NODES MAX_EDGES N_EPISODES MIN_DISTANCE LOOKAHEAD [--skip-base]
+    python -m benchmarks.studies.waypoint_probe model.zip 200 40,60 60 60 1
 
 MAX_EDGES is a comma-separated list; LOOKAHEAD 1 takes the node of the path nearest its end within reach of the state
 (``WaypointGraph.next_waypoints``), 0 the path's first node. The nodes are farthest-point samples over the achieved

@@ -7,7 +7,7 @@ The nodes are up to 200 farthest-point samples of the achieved goals of ``--node
 own deterministic policy with 30 % of its actions uniformly random (from random starts on the lakes); the evaluation
 episodes are env seeds 10,000 on, from the task's own starts. Writes ``--output`` (a Markdown table)::
 
-    python -m benchmarks.waypoint_reach --env PointMaze_Medium-v3 --models runs/*/PointMaze_Medium-v3.zip \\
+    python -m benchmarks.studies.waypoint_reach --env PointMaze_Medium-v3 --models runs/*/PointMaze_Medium-v3.zip \\
         --settings 60:60 60:40 60:20 30:30 100:100 --episodes 60 --output benchmarks/results/waypoint_reach_medium.md
 """
 
@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> None:
     lines = [
         f"# The reach of a plan on {args.env}",
         "",
-        f"Written by `python -m benchmarks.waypoint_reach --env {args.env} --settings {' '.join(args.settings)} "
+        f"Written by `python -m benchmarks.studies.waypoint_reach --env {args.env} --settings {' '.join(args.settings)} "
         f"--episodes {args.episodes} --node-episodes {args.node_episodes}` with {len(args.models)} models. Success "
         f"(%) of the deterministic policy over {args.episodes} episodes (env seeds {EVAL_SEED} on), without waypoints "
         f"and with a plan for goals beyond the first number of steps through edges of at most the second; the episodes "

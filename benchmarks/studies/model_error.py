@@ -16,7 +16,7 @@ The transitions come from the env's own heuristic controller (``gymnasium.envs.b
 30 % of its actions replaced by uniformly random ones, and from uniformly random actions. Writes
 ``benchmarks/results/model_error.md``::
 
-    python -m benchmarks.model_error
+    python -m benchmarks.studies.model_error
 """
 
 import argparse
@@ -30,7 +30,7 @@ from gymnasium.envs.box2d.lunar_lander import heuristic
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 from sb3_rfpg import RFPG
 
-RESULTS = Path(__file__).parent / "results"
+RESULTS = Path(__file__).parents[1] / "results"
 ENV_ID = "RewardFreeLunarLanderContinuous-v3"
 COORDINATES = ("x", "y", "vx", "vy", "angle", "angular v", "leg 1", "leg 2")
 # The actions whose effect is compared: (coordinate, action A, action B)
@@ -131,11 +131,11 @@ def main() -> None:
     lines = [
         "# How well P learns the lander's flight",
         "",
-        f"Written by `python -m benchmarks.model_error`: P of `[64, 64]` trained alone by eq. 7 for {args.steps} steps "
-        f"of 256 on {2 * args.transitions} transitions (the heuristic controller with 30 % random actions, and uniformly "
-        f"random actions), measured on {int(flight.sum())} held-out flight transitions. **Error**: mean |P(s, a) - s'| "
-        "per coordinate; **main**: the change of the vertical velocity between the main engine at full and off; "
-        "**side**: that of the angular velocity between the side engines at full right and full left.",
+        f"Written by `python -m benchmarks.studies.model_error`: P of `[64, 64]` trained alone by eq. 7 for {args.steps} "
+        f"steps of 256 on {2 * args.transitions} transitions (the heuristic controller with 30 % random actions, and "
+        f"uniformly random actions), measured on {int(flight.sum())} held-out flight transitions. **Error**: mean "
+        "|P(s, a) - s'| per coordinate; **main**: the change of the vertical velocity between the main engine at full and "
+        "off; **side**: that of the angular velocity between the side engines at full right and full left.",
         "",
         "| model | " + " | ".join(f"error {name}" for name in COORDINATES) + " | main | side |",
         "|---|" + "---|" * (len(COORDINATES) + 2),

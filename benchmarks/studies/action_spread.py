@@ -12,7 +12,7 @@ ranking sees mostly G's noise. Along episodes of a final model's deterministic p
 Reads the final models that ``benchmarks.suite`` left in ``benchmarks/results/<suite>/runs/rfpg/`` and writes
 ``benchmarks/results/action_spread.md``::
 
-    python -m benchmarks.action_spread
+    python -m benchmarks.studies.action_spread
 """
 
 import argparse
@@ -26,7 +26,7 @@ import sb3_rfpg_envs  # noqa: F401  (registers the environments)
 from sb3_rfpg import RFPG
 from sb3_rfpg.buffers import STATE_QUANTITY_KEY
 
-RESULTS = Path(__file__).parent / "results"
+RESULTS = Path(__file__).parents[1] / "results"
 # (suite, env id): the reward-free tasks with a terminal outcome, one that RFPG solves and one that it does not
 TASKS = (("gym", "RewardFreeMountainCarContinuous-v0"), ("lunar", "RewardFreeLunarLanderContinuous-v3"))
 
@@ -96,7 +96,7 @@ def main() -> None:
     lines = [
         "# How much one action moves G",
         "",
-        "Written by `python -m benchmarks.action_spread` from the final RFPG models of each suite's runs. Along "
+        "Written by `python -m benchmarks.studies.action_spread` from the final RFPG models of each suite's runs. Along "
         f"{args.episodes} episodes of each model's deterministic policy (env seeds 1000 on), for the episodes that "
         "ended in a target or a failure: **spread**, the median over the states of max - min of G(P(s, a)) over 64 "
         "uniformly random actions; **error**, the median of |G(s_t) - gamma^(T-t)·w_T|; **below**, the share of the "

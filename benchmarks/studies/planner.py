@@ -5,7 +5,7 @@ The controller plans once per map, a shortest path of frozen cells from the star
 cell on it. It sees the map, which no learner here does, and it ignores the slip, so its success is a lower bound on
 what a policy can reach on that lake, from the fixed start. Writes ``benchmarks/results/planner.md``::
 
-    python -m benchmarks.planner --episodes 100
+    python -m benchmarks.studies.planner --episodes 100
 """
 
 import argparse
@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
-from benchmarks.random_policy import episode_outcomes
+from benchmarks.studies.random_policy import episode_outcomes
 from benchmarks.suite import LAKE4, LAKE8, RANDOM_LAKES
 
 NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
@@ -73,14 +73,15 @@ def planner_outcomes(env_id: str, env_kwargs: dict, episodes: int) -> dict[str, 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--output", type=Path, default=Path(__file__).parent / "results" / "planner.md")
+    parser.add_argument("--output", type=Path, default=Path(__file__).parents[1] / "results" / "planner.md")
     args = parser.parse_args()
 
     lines = [
         f"# A controller that knows the map ({args.episodes} episodes from the fixed start, 10 % slip)",
         "",
-        "Written by `python -m benchmarks.planner`. It follows a shortest path of frozen cells at full speed "
-        "(`benchmarks/planner.py`): what a policy can reach on each lake, at least. It is no learner, and no baseline.",
+        "Written by `python -m benchmarks.studies.planner`. It follows a shortest path of frozen cells at full speed "
+        "(`benchmarks/studies/planner.py`): what a policy can reach on each lake, at least. It is no learner, and no "
+        "baseline.",
         "",
         "| env | goal | hole | time limit |",
         "|---|---|---|---|",

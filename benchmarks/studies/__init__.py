@@ -1,0 +1,1 @@
+"""One-off studies: each measures one question once and writes its table to ``benchmarks/results/``."""
