@@ -4,9 +4,12 @@ the prediction error of its P, the success per reward design and rliable's perfo
 draws those of a suite.
 """
 
+import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+from PIL import Image
 
 from benchmarks.suite.registry import ALGORITHMS, LAKES, MAX_PLOT_COLUMNS, MAX_VALUE_MAPS, Run, Suite
 from benchmarks.suite.results import (
@@ -21,6 +24,23 @@ from benchmarks.suite.results import (
     zoo_folder,
 )
 from benchmarks.suite.statistics import performance_profiles_with_ci
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+# Colours of a saved figure: a palette of this many keeps every line and band of the plots (a third of the file)
+FIGURE_COLOURS = 256
+
+
+def save_figure(figure: "Figure", path: Path, dpi: int) -> None:
+    """Save ``figure`` as a PNG with a palette of ``FIGURE_COLOURS`` colours, undithered, and close it."""
+    import matplotlib.pyplot as plt
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=dpi)
+    plt.close(figure)
+    image = Image.open(buffer).convert("RGB")
+    image.quantize(colors=FIGURE_COLOURS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(path, optimize=True)
 
 
 def plot_learning_curves(results: Results, path: Path, lakes: bool = True) -> None:
@@ -73,8 +93,7 @@ def plot_learning_curves(results: Results, path: Path, lakes: bool = True) -> No
     axes[0, 0].legend(loc="best")
     figure.suptitle("Mean over seeds, 95 % band")
     figure.tight_layout()
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
+    save_figure(figure, path, dpi=120)
 
 
 def plot_training_success(results: Results, path: Path) -> bool:
@@ -119,8 +138,7 @@ def plot_training_success(results: Results, path: Path) -> bool:
         axis.legend(loc="best", fontsize=8)
     figure.suptitle("Training episodes at a target, mean over seeds", fontsize=10)
     figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
+    save_figure(figure, path, dpi=100)
     return True
 
 
@@ -205,8 +223,7 @@ def plot_value_maps(results: Results, output: Path, path: Path) -> bool:
         for axis in axes[row]:
             _draw_lake(axis, env)
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
+    save_figure(figure, path, dpi=110)
     return True
 
 
@@ -241,8 +258,7 @@ def plot_value_maps_per_seed(results: Results, output: Path, path: Path) -> bool
         axis.set_title(f"{env_id}\nseed {run.seed}: {100 * evaluation['success_rate'][-1]:.0f} %", fontsize=8)
     figure.suptitle("RFPG value G(s) per seed (blue +1, red -1), final success from the fixed start")
     figure.tight_layout()
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
+    save_figure(figure, path, dpi=90)
     return True
 
 
@@ -272,8 +288,7 @@ def plot_reward_designs(designs: dict[str, list[float]], rfpg: list[float] | Non
     axis.set_ylim(-5, 105)
     axis.set_title("Success per reward design (bar: mean, dots: seeds)")
     figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
+    save_figure(figure, path, dpi=100)
 
 
 def plot_performance_profiles(
@@ -299,8 +314,7 @@ def plot_performance_profiles(
     axis.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8)
     axis.set_title("Performance profiles over every env and seed (95 % CIs)")
     figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
+    save_figure(figure, path, dpi=100)
 
 
 def plot_figures(suite: Suite, results: Results, output: Path, lakes: bool) -> list[tuple[str, str]]:
