@@ -47,7 +47,7 @@ from sb3_rfpg.features import BoxNormalizeExtractor
 from sb3_rfpg.novelty import NoveltyRFPG
 
 NOISE = {"action_noise": NormalActionNoise(mean=np.zeros(2), sigma=0.1 * np.ones(2))}
-# Hindsight experience replay as the suites' *_her.yml configs: the 'future' strategy with 4 sampled goals
+# Hindsight experience replay as the suites' her variants: the 'future' strategy with 4 sampled goals
 HER = {
     "replay_buffer_class": HerReplayBuffer,
     "replay_buffer_kwargs": {"goal_selection_strategy": "future", "n_sampled_goal": 4},
@@ -66,7 +66,7 @@ ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
         AblatedRFPG,
         {**GOAL_ENV, "waypoints": True, "waypoints_in_training": True},
     ),
-    # FetchReach's config (rfpg_goals.yml): a gradient step per env step, the one-step value target, the normalised
+    # FetchReach's config (rfpg.yml's goals variant): a gradient step per env step, the one-step value target, the normalised
     # observation without Fourier features
     "RFPG (relabelled goals, FetchReach's settings)": (
         RFPG,

@@ -5,6 +5,11 @@ Every zoo flag works. The configs are in ``benchmarks/hyperparams/`` (one file p
     python -m benchmarks.train --algo rfpg --env ContinuousFrozenLake-v0 -conf benchmarks/hyperparams/rfpg.yml \\
         --seed 0 -n 2000 --eval-freq 500 --eval-env-kwargs start:"'fixed'" --num-threads 1 -f logs
 
+``--variant NAME`` trains with the entry of the file's ``variants`` section of that name instead (another reward
+design, exploration or family of tasks)::
+
+    python -m benchmarks.train --algo ddpg --env ContinuousFrozenLake-v0 --variant shaped
+
 The configs train from random starts (``env_kwargs: {start: random}``). The zoo builds its evaluation env with
 ``--eval-env-kwargs`` when given, else with ``--env-kwargs`` when given, else with the env's own defaults
 (the yml's ``env_kwargs`` are not used): pass ``--eval-env-kwargs start:"'fixed'"`` to be explicit, as
@@ -19,12 +24,14 @@ env (RFPG on any of our ids, DDPG, TD3 and SAC on the lakes), else the zoo's own
 
 import argparse
 import sys
+import tempfile
 from collections.abc import Sequence
+from pathlib import Path
 
 import yaml
 from rl_zoo3.train import train
 
-from benchmarks.zoo import HYPERPARAMS, run_with_argv
+from benchmarks.zoo import HYPERPARAMS, VARIANTS, run_with_argv
 
 
 def with_default_config(argv: Sequence[str]) -> list[str]:
@@ -44,11 +51,41 @@ def with_default_config(argv: Sequence[str]) -> list[str]:
     return args
 
 
+def with_variant(argv: Sequence[str], folder: Path) -> list[str]:
+    """
+    ``argv`` without ``--variant NAME``, and with ``-conf`` a file in ``folder`` that holds the env's entry of the
+    config's variant (of ``-conf``, else of ``benchmarks/hyperparams/<algo>.yml``) in the zoo's format; unchanged
+    without ``--variant``.
+
+    :raises SystemExit: with what to pass instead, if the config has no such variant or no entry for the env
+    """
+    parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--env", default="CartPole-v1")
+    parser.add_argument("-conf", "--conf-file", default=None)
+    parser.add_argument("--variant", default=None)
+    known, rest = parser.parse_known_args(list(argv))
+    if known.variant is None:
+        return list(argv)
+    config = Path(known.conf_file) if known.conf_file is not None else HYPERPARAMS / f"{known.algo}.yml"
+    variants = (yaml.safe_load(config.read_text()) or {}).get(VARIANTS, {})
+    if known.variant not in variants:
+        raise SystemExit(f"{config} has no variant {known.variant!r}; its variants: {', '.join(sorted(variants)) or 'none'}")
+    entries = variants[known.variant]
+    if known.env not in entries:
+        raise SystemExit(f"The variant {known.variant!r} of {config} has no entry for {known.env}: {', '.join(entries)}")
+    entry_file = folder / f"{known.algo}_{known.variant}.yml"
+    entry_file.write_text(yaml.safe_dump({known.env: entries[known.env]}, sort_keys=False))
+    return ["--algo", known.algo, "--env", known.env, "-conf", str(entry_file), *rest]
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """
     :param argv: the command line arguments, without the program name; ``None`` reads ``sys.argv``
     """
-    run_with_argv(train, with_default_config(sys.argv[1:] if argv is None else argv))
+    with tempfile.TemporaryDirectory() as folder:
+        args = with_variant(sys.argv[1:] if argv is None else argv, Path(folder))
+        run_with_argv(train, with_default_config(args))
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import optuna
+import yaml
 from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER, convert_offpolicy_params
 from rl_zoo3.utils import ALGOS
 
@@ -28,6 +29,30 @@ except ImportError:  # the bench extra is not installed
     pass
 
 HYPERPARAMS = Path(__file__).parent / "hyperparams"
+# The section of an algorithm's file that holds its variants, each a mapping of env ids to entries as the file's own
+VARIANTS = "variants"
+
+
+def config_path(config: str) -> Path:
+    """The file of a config, ``<algo>`` or ``<algo>_<variant>``: ``benchmarks/hyperparams/<algo>.yml``."""
+    return HYPERPARAMS / f"{config.partition('_')[0]}.yml"
+
+
+def config_entries(config: str) -> dict[str, dict[str, Any]]:
+    """
+    The entries, keyed by env id, of a config: ``<algo>`` names the entries of ``<algo>.yml`` itself (the RL Zoo's
+    format), ``<algo>_<variant>`` those of its ``variants`` section under that name.
+
+    :raises KeyError: if the file has no such variant
+    """
+    entries = yaml.safe_load(config_path(config).read_text()) or {}
+    variants = entries.pop(VARIANTS, {})
+    variant = config.partition("_")[2]
+    if not variant:
+        return entries
+    if variant not in variants:
+        raise KeyError(f"{config_path(config)} has no variant {variant!r}; its variants: {', '.join(sorted(variants))}")
+    return variants[variant]
 
 
 def sample_rfpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:

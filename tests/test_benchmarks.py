@@ -45,7 +45,9 @@ def test_suite_commands_evaluate_from_the_fixed_start(tmp_path):
     for run in runs:
         command = run.command(tmp_path)
         assert command[command.index("--eval-env-kwargs") + 1] == "start:'fixed'"
-        assert command[command.index("-conf") + 1].endswith(suite.ALGORITHMS[run.key].conf)
+        config = suite.ALGORITHMS[run.key].config
+        assert command[command.index("-conf") + 1].endswith(config.partition("_")[0] + ".yml")
+        assert (command[command.index("--variant") + 1] if "--variant" in command else "") == config.partition("_")[2]
     quick = suite.plan(suite.SUITES["quick"], n_timesteps=2000)
     assert {(run.n_timesteps, run.eval_freq) for run in quick} == {(2000, 200)}
 

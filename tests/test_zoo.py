@@ -16,8 +16,8 @@ import yaml
 from benchmarks import suite
 from benchmarks.enjoy import main as enjoy_main
 from benchmarks.train import main as train_main
-from benchmarks.train import with_default_config
-from benchmarks.zoo import HYPERPARAMS, register_rfpg, sample_rfpg_params
+from benchmarks.train import with_default_config, with_variant
+from benchmarks.zoo import HYPERPARAMS, VARIANTS, config_entries, register_rfpg, sample_rfpg_params
 from sb3_rfpg import RFPG, paper_hyperparams
 
 matplotlib.use("Agg")
@@ -25,14 +25,16 @@ matplotlib.use("Agg")
 ROOT = Path(__file__).parent.parent
 LAKE = "ContinuousFrozenLake-v0"
 ENV_IDS = [LAKE, "ContinuousFrozenLake8x8-v0"]
-CONFIGS = sorted(path.stem for path in HYPERPARAMS.glob("*.yml"))
+# One file per algorithm; each variant of its file is a config of its own, <algo>_<variant>
+FILES = {path.stem: yaml.safe_load(path.read_text()) for path in HYPERPARAMS.glob("*.yml")}
+CONFIGS = sorted([*FILES, *(f"{algo}_{variant}" for algo, entries in FILES.items() for variant in entries.get(VARIANTS, {}))])
 # The goal-conditioned tasks' configs follow the zoo's FetchReach protocol, not the lakes' (test_goal_configs)
 GOAL_CONFIGS = [config for config in CONFIGS if config.endswith("_goals")]
 # The zoo's tuned settings for Gymnasium's tasks, where it has them (test_zoo_tuned_configs)
 ZOO_CONFIGS = ["sac_env", "tqc_env"]
 # RFPG's defaults on every task (test_defaults_config_holds_no_tuning)
 LAKE_CONFIGS = [config for config in CONFIGS if config not in (*GOAL_CONFIGS, *ZOO_CONFIGS, "rfpg_defaults")]
-# SAC under DDPG's reward designs (the rewards_sac suite); sac_goal.yml is also the horizon suite's, on both lakes
+# SAC under DDPG's reward designs (the rewards_sac suite); sac.yml's goal variant is also the horizon suite's, on both lakes
 SAC_DESIGNS = ("sac_shaped", "sac_shaped_weak", "sac_shaped_l1", "sac_goal_w3", "sac_potential")
 ENVIRON = {**os.environ, "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
 
@@ -48,7 +50,7 @@ def train_args(algo: str, log_folder: Path, n_timesteps: int = 300, seed: int = 
 
 @pytest.mark.parametrize("config", LAKE_CONFIGS)
 def test_hyperparams_files(config):
-    hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
+    hyperparams = config_entries(config)
     lakes = [env_id for env_id in hyperparams if env_id in suite.LAKES]
     goal = "_her" in config
     expected = [suite.GOAL_LAKES[env_id] for env_id in ENV_IDS] if goal else [] if config.endswith("_ou") else ENV_IDS
@@ -73,7 +75,7 @@ def test_hyperparams_files(config):
             noise = ("ornstein-uhlenbeck", 0.5) if config.endswith("_ou") else ("normal", 0.1)
             assert (entry["noise_type"], entry["noise_std"]) == noise
         if config == "rfpg":
-            # Everything else is RFPG's own default (rfpg_ou.yml is the tuned variant), but for plain epsilon-greedy and
+            # Everything else is RFPG's own default (the ou variant is the tuned one), but for plain epsilon-greedy and
             # A-target's deterministic actions on the tasks where a held random action ends the episode in a failure
             # (docs/algorithm.md, "Survival tasks")
             protocol = {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs"}
@@ -94,10 +96,10 @@ def test_hyperparams_files(config):
 
 def test_defaults_config_holds_no_tuning():
     # Each task's entry holds what the task fixes, the same as in its tuned config, and no setting of RFPG's
-    defaults = yaml.safe_load((HYPERPARAMS / "rfpg_defaults.yml").read_text())
+    defaults = config_entries("rfpg_defaults")
     tuned = {
-        **yaml.safe_load((HYPERPARAMS / "rfpg.yml").read_text()),
-        **yaml.safe_load((HYPERPARAMS / "rfpg_goals.yml").read_text()),
+        **config_entries("rfpg"),
+        **config_entries("rfpg_goals"),
     }
     task_keys = ("n_timesteps", "policy", "env_kwargs", "env_wrapper")
     # The 8x8 goal lake has no tuned config: only the mazes suite runs it, with the defaults
@@ -115,14 +117,14 @@ def test_zoo_tuned_configs():
     # SAC's MountainCar entry is the zoo's tuned one; the zoo has no continuous CartPole, which has the suite's protocol
     # and SAC's default networks
     zoo = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / "sac.yml").read_text())
-    sac_env = yaml.safe_load((HYPERPARAMS / "sac_env.yml").read_text())
+    sac_env = config_entries("sac_env")
     assert sac_env[suite.MOUNTAIN_CAR] == zoo["MountainCarContinuous-v0"]
     protocol = {"n_timesteps": 20_000, "policy": "MlpPolicy", "batch_size": 256, "learning_starts": 1000}
     assert sac_env[suite.CARTPOLE] == {**protocol, "policy_kwargs": "dict(net_arch=[256, 256])"}
     # The lander's are the zoo's, SAC's and TQC's, in the lunar suite's budget
     budget = suite.SUITES["lunar"].n_timesteps[suite.LUNAR_LANDER]
     tqc_zoo = yaml.safe_load((Path(rl_zoo3.__file__).parent / "hyperparams" / "tqc.yml").read_text())
-    tqc_env = yaml.safe_load((HYPERPARAMS / "tqc_env.yml").read_text())
+    tqc_env = config_entries("tqc_env")
     for tuned, config in ((zoo, sac_env), (tqc_zoo, tqc_env)):
         assert config[suite.LUNAR_LANDER] == {**tuned["LunarLanderContinuous-v3"], "n_timesteps": budget}
 
@@ -130,9 +132,9 @@ def test_zoo_tuned_configs():
 @pytest.mark.parametrize("config", SAC_DESIGNS)
 def test_sac_reward_designs_are_ddpgs(config):
     # Claim (2) for SAC: sac.yml's settings, with the training env of DDPG's config of the same design
-    entry = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())[LAKE]
-    sac = yaml.safe_load((HYPERPARAMS / "sac.yml").read_text())[LAKE]
-    ddpg = yaml.safe_load((HYPERPARAMS / f"{config.replace('sac', 'ddpg', 1)}.yml").read_text())[LAKE]
+    entry = config_entries(config)[LAKE]
+    sac = config_entries("sac")[LAKE]
+    ddpg = config_entries(config.replace("sac", "ddpg", 1))[LAKE]
     assert entry == {**sac, "env_kwargs": ddpg["env_kwargs"]}
 
 
@@ -188,8 +190,7 @@ def test_her_through_the_zoo(tmp_path, algo):
     goal_lake = suite.GOAL_LAKES[LAKE]
     args = train_args(algo, tmp_path)
     args[args.index(LAKE)] = goal_lake
-    args[args.index(str(HYPERPARAMS / f"{algo}.yml"))] = str(HYPERPARAMS / f"{algo}_her.yml")
-    train_main(args)
+    train_main([*args, "--variant", "her"])
     model_file = tmp_path / algo / f"{goal_lake}_1" / f"{goal_lake}.zip"
     assert model_file.is_file()
     with np.load(tmp_path / algo / f"{goal_lake}_1" / "evaluations.npz") as evaluations:
@@ -213,6 +214,20 @@ def test_train_defaults_to_the_project_config(tmp_path):
     train_main(args[:conf] + args[conf + 2 :])
     config = yaml.load((tmp_path / "rfpg" / f"{LAKE}_1" / LAKE / "config.yml").read_text(), Loader=yaml.UnsafeLoader)
     assert config["env_kwargs"] == {"start": "random"}
+
+
+def test_a_variant_trains_with_its_entry(tmp_path):
+    # The zoo gets a file with the variant's entry alone, in its own format
+    args = ["--algo", "ddpg", "--env", LAKE, "--seed", "0", "--variant", "shaped"]
+    entry_args = with_variant(args, tmp_path)
+    assert entry_args[:4] == ["--algo", "ddpg", "--env", LAKE] and "--variant" not in entry_args
+    entry = yaml.safe_load(Path(entry_args[entry_args.index("-conf") + 1]).read_text())
+    assert entry == {LAKE: config_entries("ddpg_shaped")[LAKE]} and entry[LAKE]["env_kwargs"]["reward"] == "shaped"
+    assert with_variant(args[:-2], tmp_path) == args[:-2]
+    with pytest.raises(SystemExit, match=r"has no variant 'shaped_twice'; its variants: .*shaped_l1"):
+        with_variant([*args[:-1], "shaped_twice"], tmp_path)
+    with pytest.raises(SystemExit, match="has no entry for CartPole-v1"):
+        with_variant(["--algo", "ddpg", "--env", "CartPole-v1", "--variant", "shaped"], tmp_path)
 
 
 def test_zoo_module_is_not_an_entry_point():
@@ -264,7 +279,7 @@ def test_optimize_two_workers_share_a_journal(tmp_path):
 
 @pytest.mark.parametrize("config", GOAL_CONFIGS)
 def test_goal_configs(config):
-    hyperparams = yaml.safe_load((HYPERPARAMS / f"{config}.yml").read_text())
+    hyperparams = config_entries(config)
     tasks = {suite.TASKS[name].env_id if name in suite.TASKS else name: name for name in suite.GOAL_TASK_STEPS}
     lake8 = suite.TASKS[suite.RANDOM_GOAL_LAKE8].env_id
     # The tuned RFPG has no entry for the 8x8 goal lake, which only the mazes suite runs, with RFPG's defaults
@@ -302,7 +317,7 @@ def test_goal_configs(config):
 
 
 def test_paper_config_is_the_paper_preset():
-    config = yaml.safe_load((HYPERPARAMS / "rfpg_paper.yml").read_text())
+    config = config_entries("rfpg_paper")
     expected = paper_hyperparams()
     for env_id, hyperparams in config.items():
         policy_kwargs = eval(hyperparams["policy_kwargs"])

@@ -1,4 +1,4 @@
-"""What is benchmarked: the env ids and tasks, the algorithms (a zoo algorithm with a config file), the suites, their runs."""
+"""What is benchmarked: the env ids and tasks, the algorithms (a zoo algorithm with a config), the suites, their runs."""
 
 import hashlib
 import json
@@ -7,9 +7,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from benchmarks.zoo import HYPERPARAMS
+from benchmarks.zoo import config_entries, config_path
 
 ROOT = Path(__file__).parent.parent.parent
 RESULTS = Path(__file__).parent.parent / "results"
@@ -84,8 +82,10 @@ TASKS: dict[str, Task] = {
 @dataclass(frozen=True)
 class Algorithm:
     """
-    An entry of the benchmark: a zoo algorithm with one config file.
+    An entry of the benchmark: a zoo algorithm with one config.
 
+    :param config: ``<algo>``, the entries of ``benchmarks/hyperparams/<algo>.yml``, or ``<algo>_<variant>``, those of
+        its variant (``benchmarks.zoo.config_entries``)
     :param params: ``-params`` overrides of this entry on top of its config (zoo syntax: Python expressions)
     :param goal_env: whether it trains on the goal-conditioned lake (``GOAL_LAKES``) of a suite's lake, for HER; its
         rows keep the lake's name, since the task and the evaluation (from the fixed start to G) are the same
@@ -93,7 +93,7 @@ class Algorithm:
 
     label: str
     algo: str
-    conf: str
+    config: str
     params: dict[str, str] = field(default_factory=dict)
     goal_env: bool = False
 
@@ -104,79 +104,79 @@ class Algorithm:
 
 
 ALGORITHMS = {
-    "rfpg": Algorithm("RFPG", "rfpg", "rfpg.yml"),
+    "rfpg": Algorithm("RFPG", "rfpg", "rfpg"),
     # eq. 4 over 5 imagined steps of A (docs/algorithm.md, "Looking further ahead on the slow lakes")
-    "rfpg_lookahead": Algorithm("RFPG (actor_horizon=5)", "rfpg", "rfpg.yml", {"actor_horizon": "5"}),
-    "ddpg": Algorithm("DDPG (r = w)", "ddpg", "ddpg.yml"),
-    "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped.yml"),
+    "rfpg_lookahead": Algorithm("RFPG (actor_horizon=5)", "rfpg", "rfpg", {"actor_horizon": "5"}),
+    "ddpg": Algorithm("DDPG (r = w)", "ddpg", "ddpg"),
+    "ddpg_shaped": Algorithm("DDPG (shaped r, eq. 1)", "ddpg", "ddpg_shaped"),
     # The reward a practitioner writes: r = 10 w - d / n per step
-    "ddpg_goal": Algorithm("DDPG (hand-shaped r = 10 w - d/n)", "ddpg", "ddpg_goal.yml"),
-    "ddpg_goal_w3": Algorithm("DDPG (hand-shaped r = 3 w - d/n)", "ddpg", "ddpg_goal_w3.yml"),
+    "ddpg_goal": Algorithm("DDPG (hand-shaped r = 10 w - d/n)", "ddpg", "ddpg_goal"),
+    "ddpg_goal_w3": Algorithm("DDPG (hand-shaped r = 3 w - d/n)", "ddpg", "ddpg_goal_w3"),
     # The same reward for SAC, the other baseline a practitioner would start from
-    "sac_goal": Algorithm("SAC (hand-shaped r = 10 w - d/n)", "sac", "sac_goal.yml"),
+    "sac_goal": Algorithm("SAC (hand-shaped r = 10 w - d/n)", "sac", "sac_goal"),
     # Potential-based shaping with the geodesic distance to the goal (Ng et al., 1999): a design that keeps the optimum
-    "ddpg_potential": Algorithm("DDPG (potential-based shaping)", "ddpg", "ddpg_potential.yml"),
-    "td3": Algorithm("TD3 (r = w)", "td3", "td3.yml"),
-    "sac": Algorithm("SAC (r = w)", "sac", "sac.yml"),
+    "ddpg_potential": Algorithm("DDPG (potential-based shaping)", "ddpg", "ddpg_potential"),
+    "td3": Algorithm("TD3 (r = w)", "td3", "td3"),
+    "sac": Algorithm("SAC (r = w)", "sac", "sac"),
     # sb3-contrib's off-policy algorithms on the sparse reward
-    "tqc": Algorithm("TQC (r = w)", "tqc", "tqc.yml"),
-    "crossq": Algorithm("CrossQ (r = w)", "crossq", "crossq.yml"),
+    "tqc": Algorithm("TQC (r = w)", "tqc", "tqc"),
+    "crossq": Algorithm("CrossQ (r = w)", "crossq", "crossq"),
     # The standard tool for sparse goal-reaching: hindsight experience replay on the goal-conditioned lakes
     **{
-        f"{key}_her": Algorithm(f"{label} + HER (r = w)", key, f"{key}_her.yml", goal_env=True)
+        f"{key}_her": Algorithm(f"{label} + HER (r = w)", key, f"{key}_her", goal_env=True)
         for key, label in (("sac", "SAC"), ("td3", "TD3"), ("ddpg", "DDPG"), ("tqc", "TQC"))
     },
     # The same with episodes that go on in the goal cell, as Gymnasium-Robotics' goal tasks: the variant in which SB3's
     # relabelled goals are worth what the desired one is (envs/goal_lake.py, terminate_at_goal=False)
     **{
         f"{key}_her_continuing": Algorithm(
-            f"{label} + HER (r = w, the goal does not end the episode)", key, f"{key}_her_continuing.yml", goal_env=True
+            f"{label} + HER (r = w, the goal does not end the episode)", key, f"{key}_her_continuing", goal_env=True
         )
         for key, label in (("sac", "SAC"), ("td3", "TD3"), ("ddpg", "DDPG"), ("tqc", "TQC"))
     },
     # Claim (2) of §3.2: more reward designs for DDPG, eq. 1 with weaker weights and another norm
-    "ddpg_shaped_weak": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n)", "ddpg", "ddpg_shaped_weak.yml"),
-    "ddpg_shaped_l1": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n, L1)", "ddpg", "ddpg_shaped_l1.yml"),
+    "ddpg_shaped_weak": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n)", "ddpg", "ddpg_shaped_weak"),
+    "ddpg_shaped_l1": Algorithm("DDPG (shaped r, eq. 1, b = 0.01/n, L1)", "ddpg", "ddpg_shaped_l1"),
     # Claim (2) for SAC, the other baseline a practitioner starts from: the same reward designs as DDPG's
-    "sac_shaped": Algorithm("SAC (shaped r, eq. 1)", "sac", "sac_shaped.yml"),
-    "sac_shaped_weak": Algorithm("SAC (shaped r, eq. 1, b = 0.01/n)", "sac", "sac_shaped_weak.yml"),
-    "sac_shaped_l1": Algorithm("SAC (shaped r, eq. 1, b = 0.01/n, L1)", "sac", "sac_shaped_l1.yml"),
-    "sac_goal_w3": Algorithm("SAC (hand-shaped r = 3 w - d/n)", "sac", "sac_goal_w3.yml"),
-    "sac_potential": Algorithm("SAC (potential-based shaping)", "sac", "sac_potential.yml"),
+    "sac_shaped": Algorithm("SAC (shaped r, eq. 1)", "sac", "sac_shaped"),
+    "sac_shaped_weak": Algorithm("SAC (shaped r, eq. 1, b = 0.01/n)", "sac", "sac_shaped_weak"),
+    "sac_shaped_l1": Algorithm("SAC (shaped r, eq. 1, b = 0.01/n, L1)", "sac", "sac_shaped_l1"),
+    "sac_goal_w3": Algorithm("SAC (hand-shaped r = 3 w - d/n)", "sac", "sac_goal_w3"),
+    "sac_potential": Algorithm("SAC (potential-based shaping)", "sac", "sac_potential"),
     # Claim (3) of §3.2: small experience pools (the configs' own buffer_size is 1e6, more than any run's steps)
     **{
-        f"{key}_buffer_{size}": Algorithm(f"{label}, buffer {size}", key, f"{key}.yml", {"buffer_size": str(size)})
+        f"{key}_buffer_{size}": Algorithm(f"{label}, buffer {size}", key, f"{key}", {"buffer_size": str(size)})
         for key, label in (("rfpg", "RFPG"), ("ddpg", "DDPG (r = w)"))
         for size in (1000, 5000)
     },
     # Gymnasium's own tasks, reward-free (envs/reward_free.py): the baselines train on the env's reward
-    "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg.yml"),
-    "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou.yml"),
-    "sac_env": Algorithm("SAC (env reward, the zoo's where it has a config)", "sac", "sac_env.yml"),
-    "tqc_env": Algorithm("TQC (env reward, the zoo's)", "tqc", "tqc_env.yml"),
-    "rfpg_ou": Algorithm("RFPG (OU noise 0.5, gamma 0.99)", "rfpg", "rfpg_ou.yml"),
+    "ddpg_env": Algorithm("DDPG (env reward, normal noise 0.1)", "ddpg", "ddpg"),
+    "ddpg_ou": Algorithm("DDPG (env reward, OU noise 0.5, the zoo's)", "ddpg", "ddpg_ou"),
+    "sac_env": Algorithm("SAC (env reward, the zoo's where it has a config)", "sac", "sac_env"),
+    "tqc_env": Algorithm("TQC (env reward, the zoo's)", "tqc", "tqc_env"),
+    "rfpg_ou": Algorithm("RFPG (OU noise 0.5, gamma 0.99)", "rfpg", "rfpg_ou"),
     # Goal-conditioned tasks (goal_suite): RFPG with relabelled goals, its two ablations, and SAC and TQC + HER with the
     # zoo's FetchReach settings (and, on PointMaze, which the zoo has no config for, gamma 0.99 and [256, 256])
-    "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals.yml"),
-    # RFPG(policy, env) with no tuning argument: only what each task fixes (rfpg_defaults.yml)
-    "rfpg_defaults": Algorithm("RFPG (defaults)", "rfpg", "rfpg_defaults.yml"),
+    "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals"),
+    # RFPG(policy, env) with no tuning argument: only what each task fixes (rfpg.yml's `defaults` variant)
+    "rfpg_defaults": Algorithm("RFPG (defaults)", "rfpg", "rfpg_defaults"),
     # The same with waypoints towards far goals (sb3_rfpg.waypoints): trained as the defaults, evaluated with a plan
-    "rfpg_waypoints": Algorithm("RFPG (defaults, waypoints)", "rfpg", "rfpg_defaults.yml", {"waypoints": "True"}),
+    "rfpg_waypoints": Algorithm("RFPG (defaults, waypoints)", "rfpg", "rfpg_defaults", {"waypoints": "True"}),
     # ... and the actions of training head for the waypoints too, so that far goals are reached and learned in training
     "rfpg_waypoints_training": Algorithm(
         "RFPG (defaults, waypoints in training too)",
         "rfpg_ablation",
-        "rfpg_defaults.yml",
+        "rfpg_defaults",
         {"waypoints": "True", "waypoints_in_training": "True"},
     ),
     "rfpg_goals_no_relabelling": Algorithm(
-        "RFPG (no relabelling)", "rfpg", "rfpg_goals.yml", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
+        "RFPG (no relabelling)", "rfpg", "rfpg_goals", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
     ),
     "rfpg_goals_learned_w": Algorithm(
-        "RFPG (relabelled goals, imagined ends from Ŵ only)", "rfpg_ablation", "rfpg_goals.yml", {"imagined_goal_w": "False"}
+        "RFPG (relabelled goals, imagined ends from Ŵ only)", "rfpg_ablation", "rfpg_goals", {"imagined_goal_w": "False"}
     ),
-    "sac_her_goals": Algorithm("SAC + HER", "sac", "sac_her_goals.yml"),
-    "tqc_her_goals": Algorithm("TQC + HER", "tqc", "tqc_her_goals.yml"),
+    "sac_her_goals": Algorithm("SAC + HER", "sac", "sac_her_goals"),
+    "tqc_her_goals": Algorithm("TQC + HER", "tqc", "tqc_her_goals"),
 }
 
 
@@ -305,7 +305,7 @@ SUITES = {
         eval_episodes=50,
     ),
     # Reward-free on Gymnasium's own tasks: RFPG (its defaults and the suite's protocol) reads only w, the baselines the
-    # env's reward; rfpg_ou.yml, RFPG with the zoo's MountainCar exploration, runs with benchmarks.train
+    # env's reward; rfpg.yml's `ou` variant, RFPG with the zoo's MountainCar exploration, runs with benchmarks.train
     "gym": Suite(
         ("rfpg", "ddpg_env", "ddpg_ou", "sac_env"),
         (MOUNTAIN_CAR, CARTPOLE),
@@ -428,7 +428,7 @@ class Run:
     @property
     def env_kwargs(self) -> dict[str, Any]:
         """The training env's kwargs: the config's, with the task's on top"""
-        entry = yaml.safe_load((HYPERPARAMS / self.algorithm.conf).read_text())[self.gym_id]
+        entry = config_entries(self.algorithm.config)[self.gym_id]
         return {**entry.get("env_kwargs", {}), **(TASKS[self.env_id].env_kwargs if self.env_id in TASKS else {})}
 
     @property
@@ -449,7 +449,7 @@ class Run:
             "--env",
             self.gym_id,
             "-conf",
-            str(HYPERPARAMS / self.algorithm.conf),
+            str(config_path(self.algorithm.config)),
             "--seed",
             str(self.seed),
             "-n",
@@ -465,6 +465,9 @@ class Run:
             "-f",
             str(self.folder(output)),
         ]
+        variant = self.algorithm.config.partition("_")[2]
+        if variant:
+            command += ["--variant", variant]
         if self.env_id in TASKS:
             command += ["--env-kwargs", *_zoo_kwargs(self.env_kwargs)]
         if self.gym_id in LAKES:
@@ -479,7 +482,7 @@ class Run:
 
 def config_hash(algorithm: Algorithm, env_id: str) -> str:
     """A digest of the config entry (and the task) a run uses, so that editing either makes the run go again."""
-    entry = yaml.safe_load((HYPERPARAMS / algorithm.conf).read_text())[algorithm.gym_id(env_id)]
+    entry = config_entries(algorithm.config)[algorithm.gym_id(env_id)]
     if env_id in TASKS:
         entry = {**entry, "task": asdict(TASKS[env_id])}
     return hashlib.sha256(json.dumps(entry, sort_keys=True).encode()).hexdigest()[:12]
