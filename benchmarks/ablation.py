@@ -1,6 +1,9 @@
-"""Measure RFPG's readings of the paper and its defaults on the lake, over several seeds.
+"""Measure RFPG's readings of the paper and its defaults on the lake, over several seeds, as each release had them.
 
-Each variant changes some of RFPG's keyword arguments. Every run trains on random starts and is evaluated
+The variants pin the defaults of the release that they were measured with (``V02`` ... ``V07``), so that the records in
+``benchmarks/results/ablation*/`` can be read and extended. Today's readings and defaults, each switched off, are the
+arms of the suite runner's ``ablation`` suite (``python -m benchmarks.suite --suite ablation``). Each variant changes
+some of RFPG's keyword arguments. Every run trains on random starts and is evaluated
 from the fixed start (with the 10 % slip) every ``--eval-freq`` steps. Results go to
 ``benchmarks/results/ablation/<variant>.json`` and the table ``benchmarks/results/ablation/summary.md``::
 

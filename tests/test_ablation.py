@@ -6,6 +6,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from benchmarks import ablation
 from benchmarks.readings import AblatedRFPG
+from benchmarks.suite.registry import ABLATIONS, ALGORITHMS, SUITES
 
 
 @pytest.mark.parametrize(
@@ -27,6 +28,20 @@ def test_every_variant_builds_a_model():
     # Every arm's keyword arguments are the algorithm's: an option that RFPG no longer has fails here
     for variant in ablation.VARIANTS:
         AblatedRFPG("MlpPolicy", ENV_ID, **{**TINY, **ablation.variant_kwargs(variant)})
+
+
+@pytest.mark.parametrize("name", sorted(ABLATIONS))
+def test_every_arm_of_the_ablation_suite_changes_what_it_names(name):
+    # The zoo's -params, evaluated as the zoo does, on top of the lakes' entry ([64, 64] networks)
+    algorithm = ALGORITHMS[f"rfpg_{name}"]
+    assert f"rfpg_{name}" in SUITES["ablation"].algorithms and algorithm.algo == "rfpg_ablation"
+    kwargs = {key: eval(value) for key, value in algorithm.params.items()}
+    model = AblatedRFPG("MlpPolicy", ENV_ID, **{**TINY, "policy_kwargs": dict(net_arch=[64, 64]), **kwargs})
+    defaults = AblatedRFPG("MlpPolicy", ENV_ID, **{**TINY, "policy_kwargs": dict(net_arch=[64, 64])})
+    changed = {key for key in kwargs if key != "policy_kwargs" and getattr(model, key) != getattr(defaults, key)}
+    if "policy_kwargs" in kwargs:
+        changed |= {key for key, value in model.policy_kwargs.items() if defaults.policy_kwargs.get(key) != value}
+    assert changed, f"{name} changes nothing"
 
 
 def test_waypoints_in_training_are_saved_with_the_model(tmp_path):

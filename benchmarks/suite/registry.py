@@ -178,6 +178,32 @@ ALGORITHMS = {
     "sac_her_goals": Algorithm("SAC + HER", "sac", "sac_her_goals"),
     "tqc_her_goals": Algorithm("TQC + HER", "tqc", "tqc_her_goals"),
 }
+# The ablations: RFPG on the lakes' config with one reading of the paper or one default switched off
+# (benchmarks.readings.AblatedRFPG takes the fixed readings as keyword arguments), each named by what it changes
+ABLATIONS = {
+    "no_outcome_bound": ("no outcome bound", {"outcome_bound": "False"}),
+    "no_residual_noise": ("P's mean next state, no residual noise", {"residual_noise": "False"}),
+    "no_explore_until_outcome": ("epsilon-greedy from the first step", {"explore_until_outcome": "False"}),
+    "one_step_targets": ("one-step value targets, horizon 1", {"horizon": "1"}),
+    "no_target_replay": ("no target replay", {"target_batch_size": "0"}),
+    "plain_epsilon_greedy": ("plain epsilon-greedy", {"random_action_repeat": "1"}),
+    "no_improvement_term": ("eq. 4 alone, no policy-improvement term", {"n_action_samples": "0"}),
+    "no_target_smoothing": ("no target policy smoothing", {"target_policy_noise": "0.0"}),
+    "every_step": ("a gradient step per env step", {"train_freq": "1"}),
+    "no_fourier": (
+        "the normalised observation, no Fourier features",
+        {"policy_kwargs": "dict(net_arch=[64, 64], features_extractor_kwargs=dict(n_frequencies=0))"},
+    ),
+    "one_value_net": ("one value network", {"policy_kwargs": "dict(net_arch=[64, 64], n_values=1)"}),
+}
+ALGORITHMS.update(
+    {
+        f"rfpg_{name}": Algorithm(f"RFPG ({label})", "rfpg_ablation", "rfpg", params)
+        for name, (label, params) in ABLATIONS.items()
+    }
+)
+# Algorithm 1 as the paper writes it, its readings included (sb3_rfpg.paper_hyperparams)
+ALGORITHMS["rfpg_paper"] = Algorithm("RFPG (the paper's Algorithm 1)", "rfpg_ablation", "rfpg_paper")
 
 
 @dataclass(frozen=True)
@@ -290,6 +316,8 @@ SUITES = {
     # Both lakes with eq. 4 over 5 imagined steps of A, against RFPG's defaults (the horizon suite's runs, shared)
     "lookahead": both_lakes_suite(("rfpg_lookahead",)),
     "paper": both_lakes_suite(("ddpg", "ddpg_shaped", "td3", "sac")),
+    # Each reading and default of RFPG switched off, and the paper's Algorithm 1, on both lakes
+    "ablation": both_lakes_suite(("rfpg_paper", *(f"rfpg_{name}" for name in ABLATIONS))),
     # Claim (2) of §3.2: RFPG, which has no reward, against DDPG under seven reward designs (the report's "Sensitivity
     # to the reward design" gives each design's success, the best, the worst and the spread)
     "rewards": reward_designs_suite("ddpg"),
