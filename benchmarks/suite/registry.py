@@ -302,8 +302,11 @@ GOAL_DEFAULTS_PIECES = {
 
 
 def goal_defaults_suite(env_id: str) -> Suite:
-    """RFPG's defaults beside the tuned RFPG and SAC and TQC + HER on a goal task, the goals suite's protocol."""
-    algorithms = ("rfpg_defaults", "rfpg_goals", "sac_her_goals", "tqc_her_goals")
+    """
+    RFPG's defaults, with and without waypoints, beside the tuned RFPG and SAC and TQC + HER on a goal task, the goals
+    suite's protocol.
+    """
+    algorithms = ("rfpg_defaults", "rfpg_waypoints", "rfpg_goals", "sac_her_goals", "tqc_her_goals")
     return Suite(algorithms, (env_id,), (0, 1, 2, 3, 4), {env_id: GOAL_TASK_STEPS[env_id]}, n_evaluations=10, eval_episodes=30)
 
 
@@ -402,9 +405,10 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=10,
     ),
-    # Far goals: RFPG's defaults with and without waypoints, against SAC and TQC + HER (the goal suites' runs, shared)
+    # Far goals: RFPG's defaults with and without waypoints, at evaluation only and in training too, against SAC and
+    # TQC + HER (the goal suites' runs, shared)
     "mazes": Suite(
-        ("rfpg_defaults", "rfpg_waypoints", "sac_her_goals", "tqc_her_goals"),
+        ("rfpg_defaults", "rfpg_waypoints", "rfpg_waypoints_training", "sac_her_goals", "tqc_her_goals"),
         (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8),
         (0, 1, 2, 3, 4),
         {env_id: GOAL_TASK_STEPS[env_id] for env_id in (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8)},
