@@ -31,7 +31,7 @@ from pathlib import Path
 import yaml
 from rl_zoo3.train import train
 
-from benchmarks.zoo import HYPERPARAMS, VARIANTS, run_with_argv
+from benchmarks.zoo import HYPERPARAMS, file_entries, run_with_argv
 
 
 def with_default_config(argv: Sequence[str]) -> list[str]:
@@ -68,10 +68,10 @@ def with_variant(argv: Sequence[str], folder: Path) -> list[str]:
     if known.variant is None:
         return list(argv)
     config = Path(known.conf_file) if known.conf_file is not None else HYPERPARAMS / f"{known.algo}.yml"
-    variants = (yaml.safe_load(config.read_text()) or {}).get(VARIANTS, {})
-    if known.variant not in variants:
-        raise SystemExit(f"{config} has no variant {known.variant!r}; its variants: {', '.join(sorted(variants)) or 'none'}")
-    entries = variants[known.variant]
+    try:
+        entries = file_entries(config, known.variant)
+    except KeyError as error:
+        raise SystemExit(error.args[0]) from error
     if known.env not in entries:
         raise SystemExit(f"The variant {known.variant!r} of {config} has no entry for {known.env}: {', '.join(entries)}")
     entry_file = folder / f"{known.algo}_{known.variant}.yml"

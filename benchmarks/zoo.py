@@ -38,21 +38,25 @@ def config_path(config: str) -> Path:
     return HYPERPARAMS / f"{config.partition('_')[0]}.yml"
 
 
-def config_entries(config: str) -> dict[str, dict[str, Any]]:
+def file_entries(path: Path, variant: str = "") -> dict[str, dict[str, Any]]:
     """
-    The entries, keyed by env id, of a config: ``<algo>`` names the entries of ``<algo>.yml`` itself (the RL Zoo's
-    format), ``<algo>_<variant>`` those of its ``variants`` section under that name.
+    The entries, keyed by env id, of a hyperparameter file: its own (the RL Zoo's format), or with ``variant`` those of
+    its ``variants`` section under that name.
 
-    :raises KeyError: if the file has no such variant
+    :raises KeyError: if the file has no such variant, with the variants it has
     """
-    entries = yaml.safe_load(config_path(config).read_text()) or {}
+    entries = yaml.safe_load(path.read_text()) or {}
     variants = entries.pop(VARIANTS, {})
-    variant = config.partition("_")[2]
     if not variant:
         return entries
     if variant not in variants:
-        raise KeyError(f"{config_path(config)} has no variant {variant!r}; its variants: {', '.join(sorted(variants))}")
+        raise KeyError(f"{path} has no variant {variant!r}; its variants: {', '.join(sorted(variants)) or 'none'}")
     return variants[variant]
+
+
+def config_entries(config: str) -> dict[str, dict[str, Any]]:
+    """The entries, keyed by env id, of a config: ``<algo>`` those of ``<algo>.yml``, ``<algo>_<variant>`` its variant's."""
+    return file_entries(config_path(config), config.partition("_")[2])
 
 
 def sample_rfpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
