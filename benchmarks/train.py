@@ -46,7 +46,7 @@ def with_default_config(argv: Sequence[str]) -> list[str]:
     parser.add_argument("-conf", "--conf-file", default=None)
     known, _ = parser.parse_known_args(args)
     config = HYPERPARAMS / f"{known.algo}.yml"
-    if known.conf_file is None and config.is_file() and known.env in (yaml.safe_load(config.read_text()) or {}):
+    if known.conf_file is None and config.is_file() and known.env in file_entries(config):
         args += ["-conf", str(config)]
     return args
 
