@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import optuna
+import yaml
 from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER, convert_offpolicy_params
 from rl_zoo3.utils import ALGOS
 
@@ -28,6 +29,34 @@ except ImportError:  # the bench extra is not installed
     pass
 
 HYPERPARAMS = Path(__file__).parent / "hyperparams"
+# The section of an algorithm's file that holds its variants, each a mapping of env ids to entries as the file's own
+VARIANTS = "variants"
+
+
+def config_path(config: str) -> Path:
+    """The file of a config, ``<algo>`` or ``<algo>_<variant>``: ``benchmarks/hyperparams/<algo>.yml``."""
+    return HYPERPARAMS / f"{config.partition('_')[0]}.yml"
+
+
+def file_entries(path: Path, variant: str = "") -> dict[str, dict[str, Any]]:
+    """
+    The entries, keyed by env id, of a hyperparameter file: its own (the RL Zoo's format), or with ``variant`` those of
+    its ``variants`` section under that name.
+
+    :raises KeyError: if the file has no such variant, with the variants it has
+    """
+    entries = yaml.safe_load(path.read_text()) or {}
+    variants = entries.pop(VARIANTS, {})
+    if not variant:
+        return entries
+    if variant not in variants:
+        raise KeyError(f"{path} has no variant {variant!r}; its variants: {', '.join(sorted(variants)) or 'none'}")
+    return variants[variant]
+
+
+def config_entries(config: str) -> dict[str, dict[str, Any]]:
+    """The entries, keyed by env id, of a config: ``<algo>`` those of ``<algo>.yml``, ``<algo>_<variant>`` its variant's."""
+    return file_entries(config_path(config), config.partition("_")[2])
 
 
 def sample_rfpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
