@@ -34,17 +34,23 @@ from rl_zoo3.train import train
 from benchmarks.zoo import HYPERPARAMS, file_entries, run_with_argv
 
 
+def _config_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
+    """The zoo arguments that pick a config (``--algo``, ``--env``, ``-conf``, ``--variant``), and the others."""
+    parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--env", default="CartPole-v1")
+    parser.add_argument("-conf", "--conf-file", default=None)
+    parser.add_argument("--variant", default=None)
+    return parser.parse_known_args(argv)
+
+
 def with_default_config(argv: Sequence[str]) -> list[str]:
     """
     ``argv`` with ``-conf benchmarks/hyperparams/<algo>.yml`` added when it sets no config and that file has an entry
     for the env; unchanged otherwise.
     """
     args = list(argv)
-    parser = argparse.ArgumentParser(add_help=False)
-    parser.add_argument("--algo", default="ppo")
-    parser.add_argument("--env", default="CartPole-v1")
-    parser.add_argument("-conf", "--conf-file", default=None)
-    known, _ = parser.parse_known_args(args)
+    known, _ = _config_args(args)
     config = HYPERPARAMS / f"{known.algo}.yml"
     if known.conf_file is None and config.is_file() and known.env in file_entries(config):
         args += ["-conf", str(config)]
@@ -59,12 +65,7 @@ def with_variant(argv: Sequence[str], folder: Path) -> list[str]:
 
     :raises SystemExit: with what to pass instead, if the config has no such variant or no entry for the env
     """
-    parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
-    parser.add_argument("--algo", default="ppo")
-    parser.add_argument("--env", default="CartPole-v1")
-    parser.add_argument("-conf", "--conf-file", default=None)
-    parser.add_argument("--variant", default=None)
-    known, rest = parser.parse_known_args(list(argv))
+    known, rest = _config_args(list(argv))
     if known.variant is None:
         return list(argv)
     config = Path(known.conf_file) if known.conf_file is not None else HYPERPARAMS / f"{known.algo}.yml"
