@@ -6,8 +6,10 @@ TORCH ?= torch==2.13.0
 BIN := $(VENV)/bin
 SUITE ?= quick
 JOBS ?= 2
-# pytest-xdist workers for the tests: one per CPU (each test uses one torch thread)
+# pytest-xdist workers for the tests: one per CPU (each test uses one torch thread). Each worker takes one test at a
+# time, the longest first (tests/conftest.py), so that the workers finish together
 TEST_JOBS ?= auto
+XDIST := -n $(TEST_JOBS) --dist load --maxschedchunk 1
 
 .PHONY: test test-all lint format type bench docs dist clean
 
@@ -21,10 +23,10 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	touch $@
 
 test: $(VENV)/.installed
-	$(BIN)/python -m pytest -m "not slow" -q --durations=15 -n $(TEST_JOBS) --dist worksteal
+	$(BIN)/python -m pytest -m "not slow" -q --durations=15 $(XDIST)
 
 test-all: $(VENV)/.installed
-	$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist worksteal
+	$(BIN)/python -m pytest -q $(XDIST)
 
 lint: $(VENV)/.installed
 	$(BIN)/ruff check .

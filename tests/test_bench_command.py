@@ -54,15 +54,12 @@ def test_expected_seconds_from_the_committed_rates():
     assert expected_seconds(runs, committed, jobs=2) == (4.5, 6)
 
 
-def test_report_only_twice_gives_identical_reports(tmp_path):
+def test_report_only_rebuilds_the_committed_tables(tmp_path):
     output = tmp_path / "quick"
     shutil.copytree(QUICK / "evaluations", output / "evaluations")
-    summaries = []
-    for _ in range(2):
-        cli.main(["--suite", "quick", "--report-only", "--output", str(output)])
-        summaries.append((output / "summary.md").read_bytes())
-    assert summaries[0] == summaries[1]
-    assert "9/9 runs finished, 9 of them read from their records" in summaries[0].decode()
+    cli.main(["--suite", "quick", "--report-only", "--output", str(output)])
+    summary = (output / "summary.md").read_text()
+    assert "9/9 runs finished, 9 of them read from their records" in summary
 
     # The tables up to the per-seed one, every bootstrap CI included, are rebuilt exactly as committed (the figures
     # that need the models, such as the value maps, are not: the records hold no model)
@@ -70,7 +67,7 @@ def test_report_only_twice_gives_identical_reports(tmp_path):
         lines = text.splitlines()
         return lines[3 : lines.index("## Per seed")]
 
-    assert tables(summaries[0].decode()) == tables((QUICK / "summary.md").read_text())
+    assert tables(summary) == tables((QUICK / "summary.md").read_text())
 
 
 def test_records_stand_for_runs_only_when_asked(tmp_path, monkeypatch):

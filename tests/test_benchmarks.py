@@ -100,14 +100,26 @@ def test_steps_to_success():
 def test_speed(tmp_path):
     output = tmp_path / "speed.md"
     arguments = ["--rounds", "1", "--env-steps", "10", "--gradient-steps", "10", "--decisions", "5", "--warmup", "300"]
-    speed.main([*arguments, "--output", str(output)])
+    rows = ["RFPG", "RFPG (relabelled goals, waypoints)", "DDPG", "SAC + HER"]
+    speed.main([*arguments, "--algos", *rows, "--output", str(output)])
     table = output.read_text()
-    # The header gives the command that wrote the table, its output file included
+    # The header gives the command that wrote the table, its rows and output file included
+    assert "--algos 'RFPG' 'RFPG (relabelled goals, waypoints)' 'DDPG' 'SAC + HER'" in table.splitlines()[2]
     assert f"--output {output}`" in table.splitlines()[2]
-    for name in ("RFPG", "RFPG (relabelled goals)", "DDPG", "TD3", "SAC", "TQC", "CrossQ", "SAC + HER", "TQC + HER"):
+    for name in rows:
         assert f"| {name} |" in table
+    assert "| TD3 |" not in table
     # Every row times its decisions; the one that plans, also the build of its waypoint graph
     assert "| ms per decision |" in table and table.count("| RFPG (relabelled goals, waypoints) |") == 2
+
+
+@pytest.mark.slow
+def test_speed_of_every_row(tmp_path):
+    output = tmp_path / "speed.md"
+    speed.main(["--rounds", "1", "--env-steps", "10", "--gradient-steps", "10", "--warmup", "300", "--output", str(output)])
+    table = output.read_text()
+    for name in speed.ALGOS:
+        assert f"| {name} |" in table
 
 
 def test_suite_algos_must_be_in_the_suite(tmp_path, capsys):
@@ -337,8 +349,11 @@ def test_planner_path_goes_around_the_holes():
     assert outcomes["goal"] >= 0.9 and sum(outcomes.values()) == pytest.approx(1.0)
 
 
-def test_probability_of_improvement():
+def test_probability_of_improvement(monkeypatch):
+    from benchmarks.suite import statistics
     from benchmarks.suite.statistics import probability_of_improvement_with_ci
+
+    monkeypatch.setattr(statistics, "BOOTSTRAP_REPS", 200)  # the intervals' logic, not their precision
 
     better, worse = np.array([[100.0, 90.0], [98.0, 96.0]]), np.array([[50.0, 0.0], [60.0, 80.0], [0.0, 10.0]])
     assert probability_of_improvement_with_ci(better, worse)[0] == 1.0

@@ -1,8 +1,8 @@
 """Learning checks: RFPG must actually solve the lakes, with no reward.
 
 ``test_learns_the_lake`` is CI-sized (7,500 steps on the 4x4 lake): it fails if learning is broken.
-``test_learns_the_lake_from_unbounded_observations`` is the same lake in other units, with infinite bounds: the running
-standardisation of the observation must carry it.
+``test_learns_the_lake_from_unbounded_observations`` (slow) is the same lake in other units, with infinite bounds: the
+running standardisation of the observation must carry it.
 ``test_learns_the_long_lake`` (slow) is the long-horizon check. On the 8x8 lake the start is about 50 steps from the
 goal; with the defaults (imagined value targets over ``horizon=5`` steps) seeds 0, 1 and 3 are at 100 % from 8,000
 steps on, where one-step targets (``horizon=1``, the other defaults unchanged) are at 0 % up to 14,000 steps (seed 0 up
@@ -72,6 +72,7 @@ def unbounded_lake_success(standardized: bool = True) -> float:
     return success_rate(model, env=unbounded_lake(gym.make(LAKE4)))
 
 
+@pytest.mark.slow
 def test_learns_the_lake_from_unbounded_observations():
     # The running statistics standardise what the space's bounds cannot: seed 0 is at 100 %, as on the bounded lake
     assert unbounded_lake_success() >= 0.8

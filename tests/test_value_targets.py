@@ -163,6 +163,7 @@ def test_improvement_batch_size():
     assert not th.equal(actor_after(improvement_batch_size=4), whole_batch)
 
 
+@pytest.mark.slow
 def test_special_state_model_learns_the_lake():
     # P's Ŵ(s, a) learns from the buffer which steps end the episode, with the benchmark's networks: on held-out
     # transitions it finds 81 % of the steps into a hole and all the steps into the goal, and keeps 97 % of the others.
