@@ -1,7 +1,7 @@
 """
 RFPG with its fixed readings of the paper as keyword arguments, so that an ablation or the paper's own reading can
 switch them off: the zoo's ``rfpg_ablation`` algorithm (the ``paper`` variant of ``benchmarks/hyperparams/rfpg.yml``,
-the goal suites' ``rfpg_goals_learned_w`` arm) and ``benchmarks/ablation.py``. With no keyword argument it is RFPG.
+the goal suites' ``rfpg_goals_learned_w`` arm) and ``benchmarks/studies/ablation.py``. With no keyword argument it is RFPG.
 """
 
 from typing import Any

@@ -39,8 +39,8 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
-from benchmarks.ablation import variant_kwargs
 from benchmarks.readings import AblatedRFPG
+from benchmarks.studies.ablation import variant_kwargs
 from benchmarks.suite.registry import GOAL_LAKES
 from sb3_rfpg import RFPG
 from sb3_rfpg.features import BoxNormalizeExtractor

@@ -9,7 +9,7 @@ def paper_hyperparams() -> dict[str, Any]:
     **paper_hyperparams())``. One-step value targets (eq. 5 with H = 1), gamma 0.9 (§4.1), one value network whose
     input is the observation alone, plain epsilon-greedy exploration, every network updated at every env step, eq. 4
     alone as the actor loss (docs/algorithm.md, "Defaults", compares the two). RFPG's fixed readings of the paper (the
-    class docstring) stay; ``benchmarks/ablation.py``'s ``paper`` arm switches them off too.
+    class docstring) stay; ``benchmarks/studies/ablation.py``'s ``paper`` arm switches them off too.
     """
     return dict(
         gamma=0.9,

@@ -4,8 +4,8 @@ import torch as th
 from helpers import ENV_ID, TINY
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from benchmarks import ablation
 from benchmarks.readings import AblatedRFPG
+from benchmarks.studies import ablation
 from benchmarks.suite.registry import ABLATIONS, ALGORITHMS, SUITES
 
 

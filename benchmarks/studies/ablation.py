@@ -7,7 +7,7 @@ some of RFPG's keyword arguments. Every run trains on random starts and is evalu
 from the fixed start (with the 10 % slip) every ``--eval-freq`` steps. Results go to
 ``benchmarks/results/ablation/<variant>.json`` and the table ``benchmarks/results/ablation/summary.md``::
 
-    python -m benchmarks.ablation --variants default sampled --seeds 0 1 2 3 4 --steps 20000 --jobs 2
+    python -m benchmarks.studies.ablation --variants default sampled --seeds 0 1 2 3 4 --steps 20000 --jobs 2
 """
 
 import argparse
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-RESULTS = Path(__file__).parent / "results" / "ablation"
+RESULTS = Path(__file__).parents[1] / "results" / "ablation"
 
 
 def pinned(base: dict[str, Any], **changes: Any) -> dict[str, Any]:
@@ -254,7 +254,7 @@ def summarise(results_dir: Path) -> str:
     lines = [
         f"# RFPG variants on {', '.join(env_ids)}",
         "",
-        "Written by `python -m benchmarks.ablation`. Success from the fixed start, deterministic policy, 10 % slip.",
+        "Written by `python -m benchmarks.studies.ablation`. Success from the fixed start, deterministic policy, 10 % slip.",
         "",
         "| variant | kwargs | steps | final success per seed (%) | seeds >= 90 % | mean (%) | s per run |",
         "|---|---|---|---|---|---|---|",
