@@ -34,7 +34,7 @@ def test_every_variant_builds_a_model():
 def test_every_arm_of_the_ablation_suite_changes_what_it_names(name):
     # The zoo's -params, evaluated as the zoo does, on top of the lakes' entry ([64, 64] networks)
     algorithm = ALGORITHMS[f"rfpg_{name}"]
-    assert f"rfpg_{name}" in SUITES["ablation"].algorithms and algorithm.algo == "rfpg_ablation"
+    assert f"rfpg_{name}" in SUITES["defaults_ablation"].algorithms and algorithm.algo == "rfpg_ablation"
     kwargs = {key: eval(value) for key, value in algorithm.params.items()}
     model = AblatedRFPG("MlpPolicy", ENV_ID, **{**TINY, "policy_kwargs": dict(net_arch=[64, 64]), **kwargs})
     defaults = AblatedRFPG("MlpPolicy", ENV_ID, **{**TINY, "policy_kwargs": dict(net_arch=[64, 64])})

@@ -320,7 +320,7 @@ SUITES = {
     "lookahead": both_lakes_suite(("rfpg_lookahead",)),
     "paper": both_lakes_suite(("ddpg", "ddpg_shaped", "td3", "sac")),
     # Each reading and default of RFPG switched off, and the paper's Algorithm 1, on both lakes
-    "ablation": both_lakes_suite(("rfpg_paper", *(f"rfpg_{name}" for name in ABLATIONS))),
+    "defaults_ablation": both_lakes_suite(("rfpg_paper", *(f"rfpg_{name}" for name in ABLATIONS))),
     # Claim (2) of §3.2: RFPG, which has no reward, against DDPG under seven reward designs (the report's "Sensitivity
     # to the reward design" gives each design's success, the best, the worst and the spread)
     "rewards": reward_designs_suite("ddpg"),
