@@ -2,9 +2,9 @@
 
 The variants pin the defaults of the release that they were measured with (``V02`` ... ``V07``), so that the records in
 ``benchmarks/results/ablation*/`` can be read and extended. Today's readings and defaults, each switched off, are the
-arms of the suite runner's ``defaults_ablation`` suite (``python -m benchmarks.suite --suite defaults_ablation``). Each variant changes
-some of RFPG's keyword arguments. Every run trains on random starts and is evaluated
-from the fixed start (with the 10 % slip) every ``--eval-freq`` steps. Results go to
+arms of the suite runner's ``defaults_ablation`` suite (``python -m benchmarks.suite --suite defaults_ablation``).
+Each variant changes some of RFPG's keyword arguments. Every run trains on random starts and is evaluated from the
+fixed start (with the 10 % slip) every ``--eval-freq`` steps. Results go to
 ``benchmarks/results/ablation/<variant>.json`` and the table ``benchmarks/results/ablation/summary.md``::
 
     python -m benchmarks.studies.ablation --variants default sampled --seeds 0 1 2 3 4 --steps 20000 --jobs 2
