@@ -169,6 +169,11 @@ ALGORITHMS = {
         "rfpg_defaults",
         {"waypoints": "True", "waypoints_in_training": "True"},
     ),
+    # The defaults with gamma and the longest hold of a random action derived from the env's time limit
+    # (benchmarks.readings.rules_from_time_limit)
+    "rfpg_time_limit_rules": Algorithm(
+        "RFPG (defaults, gamma and holds from the time limit)", "rfpg_ablation", "rfpg_defaults", {"time_limit_rules": "True"}
+    ),
     "rfpg_goals_no_relabelling": Algorithm(
         "RFPG (no relabelling)", "rfpg", "rfpg_goals", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
     ),
@@ -404,6 +409,15 @@ SUITES = {
         {LUNAR_LANDER: 100_000},
         n_evaluations=10,
         eval_episodes=10,
+    ),
+    # gamma and the holds of random actions from the time limit, on the goal tasks whose tuned configs change both
+    "time_limit_rules": Suite(
+        ("rfpg_defaults", "rfpg_time_limit_rules", "rfpg_goals", "sac_her_goals"),
+        (FETCH_REACH, RANDOM_GOAL_LAKE),
+        (0, 1, 2, 3, 4),
+        {env_id: GOAL_TASK_STEPS[env_id] for env_id in (FETCH_REACH, RANDOM_GOAL_LAKE)},
+        n_evaluations=10,
+        eval_episodes=30,
     ),
     # Far goals: RFPG's defaults with and without waypoints, at evaluation only and in training too, against SAC and
     # TQC + HER (the goal suites' runs, shared)
