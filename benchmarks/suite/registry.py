@@ -174,6 +174,10 @@ ALGORITHMS = {
     "rfpg_time_limit_rules": Algorithm(
         "RFPG (defaults, gamma and holds from the time limit)", "rfpg_ablation", "rfpg_defaults", {"time_limit_rules": "True"}
     ),
+    # The same on the lakes, whose entries are the defaults with the suite's protocol
+    "rfpg_time_limit_rules_lakes": Algorithm(
+        "RFPG (gamma and holds from the time limit)", "rfpg_ablation", "rfpg", {"time_limit_rules": "True"}
+    ),
     "rfpg_goals_no_relabelling": Algorithm(
         "RFPG (no relabelling)", "rfpg", "rfpg_goals", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
     ),
@@ -410,7 +414,8 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=10,
     ),
-    # gamma and the holds of random actions from the time limit, on the goal tasks whose tuned configs change both
+    # gamma and the holds of random actions from the time limit, on the goal tasks whose tuned configs change both, and
+    # on the lakes, which the defaults solve
     "time_limit_rules": Suite(
         ("rfpg_defaults", "rfpg_time_limit_rules", "rfpg_goals", "sac_her_goals"),
         (FETCH_REACH, RANDOM_GOAL_LAKE),
@@ -419,6 +424,7 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=30,
     ),
+    "time_limit_rules_lakes": both_lakes_suite(("rfpg_time_limit_rules_lakes",)),
     # Far goals: RFPG's defaults with and without waypoints, at evaluation only and in training too, against SAC and
     # TQC + HER (the goal suites' runs, shared)
     "mazes": Suite(
