@@ -414,13 +414,13 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=10,
     ),
-    # gamma and the holds of random actions from the time limit, on the goal tasks whose tuned configs change both, and
-    # on the lakes, which the defaults solve
+    # gamma and the holds of random actions from the time limit, on the goal tasks whose tuned configs change both (and
+    # UMaze), and on the lakes, which the defaults solve
     "time_limit_rules": Suite(
         ("rfpg_defaults", "rfpg_time_limit_rules", "rfpg_goals", "sac_her_goals"),
-        (FETCH_REACH, RANDOM_GOAL_LAKE),
+        (FETCH_REACH, RANDOM_GOAL_LAKE, POINT_MAZE_UMAZE),
         (0, 1, 2, 3, 4),
-        {env_id: GOAL_TASK_STEPS[env_id] for env_id in (FETCH_REACH, RANDOM_GOAL_LAKE)},
+        {env_id: GOAL_TASK_STEPS[env_id] for env_id in (FETCH_REACH, RANDOM_GOAL_LAKE, POINT_MAZE_UMAZE)},
         n_evaluations=10,
         eval_episodes=30,
     ),
