@@ -49,22 +49,33 @@ class AblatedRFPG(RFPG):
         (``WaypointPlanner``'s ``in_training``), not only the deterministic ones
     :param time_limit_rules: derive ``gamma`` and ``random_action_repeat`` from the env's time limit T
         (``rules_from_time_limit``), in place of the keyword arguments
+    :param gamma_from_time_limit: derive ``gamma`` alone from it
     :param kwargs: ``RFPG``'s keyword arguments and any of ``READINGS``
     """
 
-    def __init__(self, *args: Any, waypoints_in_training: bool = False, time_limit_rules: bool = False, **kwargs: Any):
+    def __init__(
+        self,
+        *args: Any,
+        waypoints_in_training: bool = False,
+        time_limit_rules: bool = False,
+        gamma_from_time_limit: bool = False,
+        **kwargs: Any,
+    ):
         kwargs, readings = split_readings(kwargs)
         for key, value in readings.items():
             setattr(self, key, value)
         self.waypoints_in_training = waypoints_in_training
         self.time_limit_rules = time_limit_rules
+        self.gamma_from_time_limit = gamma_from_time_limit
         super().__init__(*args, **kwargs)
 
     def _setup_model(self) -> None:
-        if self.time_limit_rules:
+        if self.time_limit_rules or self.gamma_from_time_limit:
             limit = time_limit(self.env)
             if limit is not None:
-                self.gamma, self.random_action_repeat = rules_from_time_limit(limit)
+                self.gamma, held = rules_from_time_limit(limit)
+                if self.time_limit_rules:
+                    self.random_action_repeat = held
                 if self.verbose >= 1:
                     held = self.random_action_repeat
                     print(f"RFPG: time limit {limit}: gamma {self.gamma:.3f}, random actions held up to {held} steps")

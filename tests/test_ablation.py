@@ -66,3 +66,5 @@ def test_time_limit_rules_set_gamma_and_the_holds(capsys):
     assert model.gamma == pytest.approx(0.98) and model._random_actions.max_repeat == 10
     assert "RFPG: time limit 100: gamma 0.980, random actions held up to 10 steps" in capsys.readouterr().out
     assert AblatedRFPG("MlpPolicy", ENV_ID, **TINY).gamma == 0.99
+    gamma_alone = AblatedRFPG("MlpPolicy", ENV_ID, gamma_from_time_limit=True, **TINY)
+    assert gamma_alone.gamma == pytest.approx(0.98) and gamma_alone._random_actions.max_repeat == 100

@@ -174,6 +174,10 @@ ALGORITHMS = {
     "rfpg_time_limit_rules": Algorithm(
         "RFPG (defaults, gamma and holds from the time limit)", "rfpg_ablation", "rfpg_defaults", {"time_limit_rules": "True"}
     ),
+    # ... and gamma alone
+    "rfpg_gamma_from_time_limit": Algorithm(
+        "RFPG (defaults, gamma from the time limit)", "rfpg_ablation", "rfpg_defaults", {"gamma_from_time_limit": "True"}
+    ),
     # The same on the lakes, whose entries are the defaults with the suite's protocol
     "rfpg_time_limit_rules_lakes": Algorithm(
         "RFPG (gamma and holds from the time limit)", "rfpg_ablation", "rfpg", {"time_limit_rules": "True"}
@@ -417,7 +421,7 @@ SUITES = {
     # gamma and the holds of random actions from the time limit, on the goal tasks whose tuned configs change both (and
     # UMaze), and on the lakes, which the defaults solve
     "time_limit_rules": Suite(
-        ("rfpg_defaults", "rfpg_time_limit_rules", "rfpg_goals", "sac_her_goals"),
+        ("rfpg_defaults", "rfpg_time_limit_rules", "rfpg_gamma_from_time_limit", "rfpg_goals", "sac_her_goals"),
         (FETCH_REACH, RANDOM_GOAL_LAKE, POINT_MAZE_UMAZE),
         (0, 1, 2, 3, 4),
         {env_id: GOAL_TASK_STEPS[env_id] for env_id in (FETCH_REACH, RANDOM_GOAL_LAKE, POINT_MAZE_UMAZE)},
