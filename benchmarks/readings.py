@@ -77,8 +77,8 @@ class AblatedRFPG(RFPG):
                 if self.time_limit_rules:
                     self.random_action_repeat = held
                 if self.verbose >= 1:
-                    held = self.random_action_repeat
-                    print(f"RFPG: time limit {limit}: gamma {self.gamma:.3f}, random actions held up to {held} steps")
+                    repeat = self.random_action_repeat
+                    print(f"RFPG: time limit {limit}: gamma {self.gamma:.3f}, random actions held up to {repeat} steps")
         super()._setup_model()
 
     def _create_aliases(self) -> None:
