@@ -182,6 +182,9 @@ ALGORITHMS = {
     "rfpg_time_limit_rules_lakes": Algorithm(
         "RFPG (gamma and holds from the time limit)", "rfpg_ablation", "rfpg", {"time_limit_rules": "True"}
     ),
+    "rfpg_gamma_from_time_limit_lakes": Algorithm(
+        "RFPG (gamma from the time limit)", "rfpg_ablation", "rfpg", {"gamma_from_time_limit": "True"}
+    ),
     "rfpg_goals_no_relabelling": Algorithm(
         "RFPG (no relabelling)", "rfpg", "rfpg_goals", {"replay_buffer_kwargs": "dict(n_sampled_goal=0)"}
     ),
@@ -428,7 +431,7 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=30,
     ),
-    "time_limit_rules_lakes": both_lakes_suite(("rfpg_time_limit_rules_lakes",)),
+    "time_limit_rules_lakes": both_lakes_suite(("rfpg_time_limit_rules_lakes", "rfpg_gamma_from_time_limit_lakes")),
     # Far goals: RFPG's defaults with and without waypoints, at evaluation only and in training too, against SAC and
     # TQC + HER (the goal suites' runs, shared)
     "mazes": Suite(
