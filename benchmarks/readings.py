@@ -6,10 +6,8 @@ the goal suites' ``rfpg_goals_learned_w`` arm) and ``benchmarks/studies/ablation
 
 from typing import Any
 
-import numpy as np
-
 from sb3_rfpg import RFPG
-from sb3_rfpg.waypoints import time_limit
+from sb3_rfpg.episodes import LONGEST_HOLD, longest_hold_for, time_limit
 
 # RFPG's fixed readings (its class attributes) and what they are in RFPG
 READINGS = {
@@ -30,15 +28,6 @@ def split_readings(kwargs: dict[str, Any]) -> tuple[dict[str, Any], dict[str, An
     return {key: value for key, value in kwargs.items() if key not in READINGS}, readings
 
 
-def rules_from_time_limit(limit: int) -> tuple[float, int]:
-    """
-    gamma and the longest hold of a random action for episodes of at most ``limit`` steps: a target at the time
-    limit's distance keeps e^-2 of its value (gamma = 1 - 2 / T, within [0.95, 0.99]), and a random action is held for
-    at most a tenth of an episode (within [1, 100] steps).
-    """
-    return float(np.clip(1.0 - 2.0 / limit, 0.95, 0.99)), int(np.clip(limit // 10, 1, 100))
-
-
 class AblatedRFPG(RFPG):
     """
     ``RFPG`` whose fixed readings of the paper (``READINGS``) are also keyword arguments, set on the instance before
@@ -47,9 +36,10 @@ class AblatedRFPG(RFPG):
     :param args: ``RFPG``'s positional arguments
     :param waypoints_in_training: with ``waypoints=True``, the actions of training head for the waypoints too
         (``WaypointPlanner``'s ``in_training``), not only the deterministic ones
-    :param time_limit_rules: derive ``gamma`` and ``random_action_repeat`` from the env's time limit T
-        (``rules_from_time_limit``), in place of the keyword arguments
-    :param gamma_from_time_limit: derive ``gamma`` alone from it
+    :param time_limit_rules: random actions held for at most a tenth of the env's time limit on every task, as RFPG
+        holds them on a goal-conditioned one (``sb3_rfpg.episodes.longest_hold_for``)
+    :param gamma_from_time_limit: random actions held for up to 100 steps on every task, gamma from the time limit as
+        by default: the holds that RFPG had before it derived them for goal-conditioned tasks
     :param kwargs: ``RFPG``'s keyword arguments and any of ``READINGS``
     """
 
@@ -67,18 +57,15 @@ class AblatedRFPG(RFPG):
         self.waypoints_in_training = waypoints_in_training
         self.time_limit_rules = time_limit_rules
         self.gamma_from_time_limit = gamma_from_time_limit
+        if gamma_from_time_limit:
+            kwargs.setdefault("random_action_repeat", LONGEST_HOLD)
         super().__init__(*args, **kwargs)
 
     def _setup_model(self) -> None:
-        if self.time_limit_rules or self.gamma_from_time_limit:
-            limit = time_limit(self.env)
-            if limit is not None:
-                self.gamma, held = rules_from_time_limit(limit)
-                if self.time_limit_rules:
-                    self.random_action_repeat = held
-                if self.verbose >= 1:
-                    repeat = self.random_action_repeat
-                    print(f"RFPG: time limit {limit}: gamma {self.gamma:.3f}, random actions held up to {repeat} steps")
+        if self.time_limit_rules:
+            self.random_action_repeat = longest_hold_for(time_limit(self.env), goal_task=True)
+            if self.verbose >= 1:
+                print(f"RFPG: random actions held up to {self.random_action_repeat} steps on every task")
         super()._setup_model()
 
     def _create_aliases(self) -> None:

@@ -16,6 +16,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
+from sb3_rfpg.episodes import settings_from_time_limit, time_limit
 from sb3_rfpg.exploration import HeldRandomActions
 from sb3_rfpg.features import check_observation_space, is_goal_space
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer, replay_buffer_class_for
@@ -23,7 +24,7 @@ from sb3_rfpg.imagination import Imagination
 from sb3_rfpg.model_file import check_model_file
 from sb3_rfpg.policies import Actor, MlpPolicy, MultiInputPolicy, RFPGPolicy, ValueNet
 from sb3_rfpg.targets import TrainingBatch, outcome_bounded
-from sb3_rfpg.waypoints import WaypointPlanner, time_limit
+from sb3_rfpg.waypoints import WaypointPlanner
 from sb3_rfpg.world_model import PredictionNet
 
 SelfRFPG = TypeVar("SelfRFPG", bound="RFPG")
@@ -48,8 +49,8 @@ class RFPG(OffPolicyAlgorithm):
     :param learning_starts: how many steps of uniformly random actions to collect before learning starts
     :param batch_size: Minibatch size n of each gradient update (Algorithm 1, line 8)
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
-    :param gamma: the discount of eq. 5: a target k steps away is worth gamma^k; lower it where every target is a few
-        steps away
+    :param gamma: the discount of eq. 5: a target k steps away is worth gamma^k. None: ``1 - 2 / T`` within
+        [0.95, 0.99] for the env's time limit T (``sb3_rfpg.episodes``), 0.99 from 200 steps on or without one
     :param train_freq: Update the model every ``train_freq`` steps, or a tuple like ``(5, "step")``; the default, one
         gradient step per two env steps, halves the time per env step, and 1 reaches a target in fewer env steps
     :param gradient_steps: How many gradient steps to do after each rollout (``-1``: as many as env steps)
@@ -57,7 +58,8 @@ class RFPG(OffPolicyAlgorithm):
         remaining
     :param random_action_repeat: the longest that a random action is held (a zeta-distributed duration,
         temporally-extended epsilon-greedy, Dabney et al., 2021); 1 is plain epsilon-greedy, for tasks where a held
-        action soon ends in a failure, such as balancing a pole
+        action soon ends in a failure, such as balancing a pole. None: a tenth of the env's time limit on a
+        goal-conditioned task, 100 steps elsewhere (``sb3_rfpg.episodes``)
     :param action_noise: optional action noise added to the action network's action (when it is taken)
     :param target_policy_noise: Standard deviation of the Gaussian noise on A-target's action in the value target
         (target policy smoothing, as in TD3); 0 disables it
@@ -118,7 +120,7 @@ class RFPG(OffPolicyAlgorithm):
         learning_starts: int = 1000,
         batch_size: int = 256,
         tau: float = 0.005,
-        gamma: float = 0.99,
+        gamma: float | None = None,
         train_freq: int | tuple[int, str] = 2,
         gradient_steps: int = 1,
         exploration_rate: float | Schedule = 0.1,
@@ -131,7 +133,7 @@ class RFPG(OffPolicyAlgorithm):
         actor_horizon: int = 1,
         predict_with_target: bool = False,
         target_batch_size: int = 16,
-        random_action_repeat: int = 100,
+        random_action_repeat: int | None = None,
         waypoints: bool = False,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
@@ -152,7 +154,7 @@ class RFPG(OffPolicyAlgorithm):
         # Numbers of steps (gradient, env or imagined) and of samples
         for name, value, least in (
             ("policy_delay", policy_delay, 1),
-            ("random_action_repeat", random_action_repeat, 1),
+            ("random_action_repeat", 1 if random_action_repeat is None else random_action_repeat, 1),
             ("horizon", horizon, 1),
             ("actor_horizon", actor_horizon, 1),
             ("target_batch_size", target_batch_size, 0),
@@ -167,7 +169,7 @@ class RFPG(OffPolicyAlgorithm):
             learning_starts,
             batch_size,
             tau,
-            gamma,
+            0.99 if gamma is None else gamma,
             train_freq,
             gradient_steps,
             action_noise=action_noise,
@@ -193,7 +195,11 @@ class RFPG(OffPolicyAlgorithm):
         self.actor_horizon = actor_horizon
         self.predict_with_target = predict_with_target
         self.target_batch_size = target_batch_size
-        self.random_action_repeat = random_action_repeat
+        # The discount and the holds that the caller leaves unset come from the env's time limit (a loaded model's are
+        # its own)
+        self.gamma, self.random_action_repeat, derived = settings_from_time_limit(self.env, gamma, random_action_repeat)
+        if derived is not None and self.verbose >= 1:
+            print(f"RFPG: {derived}")
         self.waypoints = waypoints
         # The waypoint planner's nodes and the env's time limit, of which its thresholds are shares, saved with the model
         # (its graph is built again from the loaded G)

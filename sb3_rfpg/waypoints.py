@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_rfpg.buffers import StateQuantityReplayBuffer
 from sb3_rfpg.imagination import Imagination
@@ -31,12 +31,6 @@ CROSSING_BATCH = 8_192
 # lake's 200: docs/research/goal_tasks.md, "The reach of a plan"); the time limit assumed where the env has none
 PLAN_BEYOND, LONGEST_EDGE = 1 / 10, 1 / 15
 DEFAULT_TIME_LIMIT = 600
-
-
-def time_limit(env: VecEnv | None) -> int | None:
-    """The time limit of ``env``'s episodes, its registered ``max_episode_steps`` (None where it has none)."""
-    spec = None if env is None else env.get_attr("spec", indices=0)[0]
-    return None if spec is None else spec.max_episode_steps
 
 
 def steps_from_values(values: th.Tensor, gamma: float) -> th.Tensor:
@@ -161,8 +155,8 @@ class WaypointPlanner:
         flat observation): G-target's values under its discount are the distances, and an edge whose rollout through P
         meets w = -1 under its ``state_quantities`` is removed (``crossings``; no edge is checked without them)
     :param nodes: the nodes to start from (a saved model's), flat states of shape (n, obs_dim); None: none yet
-    :param episode_steps: the time limit of the env's episodes (``time_limit``; None: ``DEFAULT_TIME_LIMIT``), of which
-        the thresholds below are shares
+    :param episode_steps: the time limit of the env's episodes (``sb3_rfpg.episodes.time_limit``; None:
+        ``DEFAULT_TIME_LIMIT``), of which the thresholds below are shares
     :param n_nodes: the most remembered states in the graph
     :param max_edge: the longest edge kept, in steps (None: ``LONGEST_EDGE`` of the time limit)
     :param min_distance: the distance to a goal, in steps, beyond which it is planned for (None: ``PLAN_BEYOND`` of the

@@ -4,7 +4,7 @@ import torch as th
 from helpers import ENV_ID, TINY
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from benchmarks.readings import AblatedRFPG, rules_from_time_limit
+from benchmarks.readings import AblatedRFPG
 from benchmarks.studies import ablation
 from benchmarks.suite.registry import ABLATIONS, ALGORITHMS, SUITES
 
@@ -53,18 +53,12 @@ def test_waypoints_in_training_are_saved_with_the_model(tmp_path):
     assert AblatedRFPG.load(tmp_path / "model", env=env).planner.in_training
 
 
-@pytest.mark.parametrize(
-    "limit, gamma, held", [(20, 0.95, 2), (50, 0.96, 5), (100, 0.98, 10), (200, 0.99, 20), (1000, 0.99, 100)]
-)
-def test_rules_from_time_limit(limit, gamma, held):
-    assert rules_from_time_limit(limit) == pytest.approx((gamma, held))
-
-
-def test_time_limit_rules_set_gamma_and_the_holds(capsys):
+def test_holds_from_the_time_limit_on_every_task_or_100_steps_on_every_task(capsys):
     # The 4x4 lake's episodes last at most 100 steps
     model = AblatedRFPG("MlpPolicy", ENV_ID, time_limit_rules=True, verbose=1, **TINY)
     assert model.gamma == pytest.approx(0.98) and model._random_actions.max_repeat == 10
-    assert "RFPG: time limit 100: gamma 0.980, random actions held up to 10 steps" in capsys.readouterr().out
-    assert AblatedRFPG("MlpPolicy", ENV_ID, **TINY).gamma == 0.99
-    gamma_alone = AblatedRFPG("MlpPolicy", ENV_ID, gamma_from_time_limit=True, **TINY)
-    assert gamma_alone.gamma == pytest.approx(0.98) and gamma_alone._random_actions.max_repeat == 100
+    assert "RFPG: random actions held up to 10 steps on every task" in capsys.readouterr().out
+    goal_lake = "ContinuousFrozenLakeGoal-v0"
+    assert AblatedRFPG("MultiInputPolicy", goal_lake, **TINY)._random_actions.max_repeat == 10
+    held_long = AblatedRFPG("MultiInputPolicy", goal_lake, gamma_from_time_limit=True, **TINY)
+    assert held_long.gamma == pytest.approx(0.98) and held_long._random_actions.max_repeat == 100

@@ -17,8 +17,8 @@ NOT_FORWARDED = {
     "n_steps",
     "monitor_wrapper",
 }
-# Defaults RFPG changes on purpose (the parent's train_freq is (1, "step"))
-DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "train_freq": 2}
+# Defaults RFPG changes on purpose (the parent's train_freq is (1, "step"); gamma None: from the time limit)
+DIFFERENT_DEFAULTS = {"learning_rate": 1e-3, "learning_starts": 1000, "train_freq": 2, "gamma": None}
 
 
 def test_signature_forwards_parent_arguments():

@@ -8,13 +8,13 @@ from helpers import ENV_ID, TINY, nested_equal
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_rfpg import RFPG
+from sb3_rfpg.episodes import time_limit
 from sb3_rfpg.waypoints import (
     RECENT_EPISODES,
     TRAINING_GRAPH_EVERY,
     WaypointGraph,
     shortest_paths,
     steps_from_values,
-    time_limit,
 )
 from sb3_rfpg_envs import GoalFrozenLakeEnv
 
