@@ -169,12 +169,12 @@ ALGORITHMS = {
         "rfpg_defaults",
         {"waypoints": "True", "waypoints_in_training": "True"},
     ),
-    # The defaults with gamma and the longest hold of a random action derived from the env's time limit
-    # (benchmarks.readings.rules_from_time_limit)
+    # The defaults with random actions held for a tenth of the env's time limit on every task, as on goal tasks
+    # (benchmarks.readings.AblatedRFPG)
     "rfpg_time_limit_rules": Algorithm(
         "RFPG (defaults, gamma and holds from the time limit)", "rfpg_ablation", "rfpg_defaults", {"time_limit_rules": "True"}
     ),
-    # ... and gamma alone
+    # ... and up to 100 steps on every task, gamma from the time limit alone
     "rfpg_gamma_from_time_limit": Algorithm(
         "RFPG (defaults, gamma from the time limit)", "rfpg_ablation", "rfpg_defaults", {"gamma_from_time_limit": "True"}
     ),
