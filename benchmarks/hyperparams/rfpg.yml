@@ -173,8 +173,9 @@ variants:
 
     # PointMaze (Gymnasium-Robotics): a new start and goal cell in every episode; the suite's tasks end the episode at the
     # goal (continuing_task=False) and w is +1 within the env's own success radius, 0.45. The zoo has no PointMaze config:
-    # RFPG's defaults (gamma 0.99, held random actions) with normalize and the normalised observation itself as the
-    # networks' features, as on Fetch, and the [256, 256] networks of the suite's SAC and TQC + HER on PointMaze
+    # RFPG's own gamma and holds of random actions with normalize and the normalised observation itself as the
+    # networks' features, as on Fetch, and the [256, 256] networks of the suite's SAC and TQC + HER on PointMaze (the
+    # committed rows ran with gamma 0.99 and holds of up to 100 steps, the defaults before they came from the time limit)
     PointMaze_Medium-v3: &goals-point-maze
       n_timesteps: 100000
       policy: 'MultiInputPolicy'
