@@ -33,10 +33,10 @@ def time_limit(env: VecEnv | None) -> int | None:
     spec = env.get_attr("spec", indices=0)[0]
     if spec is not None and spec.max_episode_steps is not None:
         return int(spec.max_episode_steps)
-    try:
-        limit = env.get_attr("_max_episode_steps", indices=0)[0]
-    except AttributeError:
+    # has_attr first: a SubprocVecEnv's worker does not survive get_attr of a missing attribute
+    if not env.has_attr("_max_episode_steps"):
         return None
+    limit = env.get_attr("_max_episode_steps", indices=0)[0]
     return None if limit is None else int(limit)
 
 

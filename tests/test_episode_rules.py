@@ -5,6 +5,7 @@ import pytest
 from gymnasium.wrappers import TimeLimit
 from helpers import ENV_ID, TINY
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import SubprocVecEnv
 
 from sb3_rfpg import RFPG
 from sb3_rfpg.episodes import discount_for, longest_hold_for, settings_from_time_limit, time_limit
@@ -40,6 +41,8 @@ def test_the_time_limit_of_a_registered_env_and_of_a_wrapped_one():
     assert time_limit(make_vec_env(lambda: type(lake)())) is None
     assert time_limit(make_vec_env(lambda: TimeLimit(type(lake)(), 40))) == 40
     assert time_limit(None) is None
+    # The worker processes of a SubprocVecEnv are asked only for what their envs have
+    assert time_limit(make_vec_env(type(lake), n_envs=2, vec_env_cls=SubprocVecEnv)) is None
 
 
 def test_unset_settings_come_from_the_time_limit_and_are_logged(capsys):
