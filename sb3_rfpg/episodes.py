@@ -65,10 +65,12 @@ class EpisodeSettings(NamedTuple):
     derived: str | None
 
 
-def settings_from_time_limit(env: VecEnv | None, gamma: float | None, random_action_repeat: int | None) -> EpisodeSettings:
+def settings_from_time_limit(
+    env: VecEnv | None, gamma: float | None, random_action_repeat: int | None, verbose: int = 0
+) -> EpisodeSettings:
     """
     The caller's ``gamma`` and ``random_action_repeat``, each derived from ``env``'s time limit where it is None (and
-    the holds from whether its observations are a ``GoalEnv``'s).
+    the holds from whether its observations are a ``GoalEnv``'s); with ``verbose >= 1`` a line says what was derived.
     """
     limit = time_limit(env)
     goal_task = env is not None and is_goal_space(env.observation_space)
@@ -82,4 +84,6 @@ def settings_from_time_limit(env: VecEnv | None, gamma: float | None, random_act
     derived = None
     if picked:
         derived = f"{'time limit ' + str(limit) if limit is not None else 'no time limit'}: {', '.join(picked)}"
+        if verbose >= 1:
+            print(f"RFPG: {derived}")
     return EpisodeSettings(gamma, random_action_repeat, derived)

@@ -58,8 +58,7 @@ class RFPG(OffPolicyAlgorithm):
         remaining
     :param random_action_repeat: the longest that a random action is held (a zeta-distributed duration,
         temporally-extended epsilon-greedy, Dabney et al., 2021); 1 is plain epsilon-greedy, for tasks where a held
-        action soon ends in a failure, such as balancing a pole. None: a tenth of the env's time limit on a
-        goal-conditioned task, 100 steps elsewhere (``sb3_rfpg.episodes``)
+        action soon ends in a failure, such as balancing a pole; None: T / 10 on a goal task, else 100 (``sb3_rfpg.episodes``)
     :param action_noise: optional action noise added to the action network's action (when it is taken)
     :param target_policy_noise: Standard deviation of the Gaussian noise on A-target's action in the value target
         (target policy smoothing, as in TD3); 0 disables it
@@ -195,14 +194,10 @@ class RFPG(OffPolicyAlgorithm):
         self.actor_horizon = actor_horizon
         self.predict_with_target = predict_with_target
         self.target_batch_size = target_batch_size
-        # The discount and the holds that the caller leaves unset come from the env's time limit (a loaded model's are
-        # its own)
-        self.gamma, self.random_action_repeat, derived = settings_from_time_limit(self.env, gamma, random_action_repeat)
-        if derived is not None and self.verbose >= 1:
-            print(f"RFPG: {derived}")
+        # gamma and the holds that the caller leaves unset, from the env's time limit (a loaded model keeps its own)
+        self.gamma, self.random_action_repeat, _ = settings_from_time_limit(self.env, gamma, random_action_repeat, verbose)
         self.waypoints = waypoints
-        # The waypoint planner's nodes and the env's time limit, of which its thresholds are shares, saved with the model
-        # (its graph is built again from the loaded G)
+        # The waypoint planner's nodes and the time limit that its thresholds are shares of, saved (its graph is not)
         self._waypoint_nodes: np.ndarray | None = None
         self._episode_steps = time_limit(self.env) if waypoints else None
         self.observation_statistics: RunningMeanStd | None = None
@@ -332,9 +327,8 @@ class RFPG(OffPolicyAlgorithm):
 
     def _value_targets(self, batch: "TrainingBatch", residuals: th.Tensor | None = None) -> th.Tensor:
         """
-        Bootstrapped value targets of the sampled states s (eq. 5 for general states), shape (n_sampled, 1).
-
-        Must be called under ``th.no_grad()``.
+        Bootstrapped value targets of the sampled states s (eq. 5 for general states), shape (n_sampled, 1), under
+        ``th.no_grad()``.
 
         :param residuals: P's residuals on the batch, drawn from as imagined next states' noise (``residual_noise``)
         """
