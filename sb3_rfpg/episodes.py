@@ -1,6 +1,6 @@
 """
 The settings that RFPG derives from the length of the env's episodes, where the caller leaves them at None
-(``docs/algorithm.md``, "Settings from the time limit"):
+(``docs/research/defaults.md``, "The discount and the holds from the time limit"):
 
 - ``gamma = 1 - 2 / T`` within [0.95, 0.99], for a time limit of T steps: a target at the time limit's distance keeps
   e^-2 of its value. Below 200 steps it is less than 0.99, so that a target a few steps away stands out from one at
