@@ -160,6 +160,11 @@ ALGORITHMS = {
     "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals"),
     # RFPG(policy, env) with no tuning argument: only what each task fixes (rfpg.yml's `defaults` variant)
     "rfpg_defaults": Algorithm("RFPG (defaults)", "rfpg", "rfpg_defaults"),
+    # The defaults with the deterministic action from A-target, the Polyak average of A (the CartPole config's remedy for
+    # a policy that flips between evaluations), alone
+    "rfpg_defaults_target_deployed": Algorithm(
+        "RFPG (defaults, A-target deployed)", "rfpg", "rfpg_defaults", {"predict_with_target": "True"}
+    ),
     # The same with waypoints towards far goals (sb3_rfpg.waypoints): trained as the defaults, evaluated with a plan
     "rfpg_waypoints": Algorithm("RFPG (defaults, waypoints)", "rfpg", "rfpg_defaults", {"waypoints": "True"}),
     # ... and the actions of training head for the waypoints too, so that far goals are reached and learned in training
@@ -406,7 +411,7 @@ SUITES = {
     # (the tuned and baseline rows are those suites' runs, shared)
     **{name: goal_defaults_suite(env_id) for name, env_id in GOAL_DEFAULTS_PIECES.items()},
     "defaults_cartpole": Suite(
-        ("rfpg_defaults", "rfpg", "ddpg_env", "ddpg_ou", "sac_env"),
+        ("rfpg_defaults", "rfpg_defaults_target_deployed", "rfpg", "ddpg_env", "ddpg_ou", "sac_env"),
         (CARTPOLE,),
         (0, 1, 2, 3, 4),
         {CARTPOLE: 20_000},
