@@ -29,18 +29,16 @@ RewardFreeMountainCarContinuous-v0:
   learning_starts: 1000
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-# Plain epsilon-greedy (random_action_repeat 1): a push held for tens of steps drops the pole, so with held random
-# actions the training episodes end long before the cart can drift off the track, and G never learns that failure
-# (docs/algorithm.md, "Survival tasks"). The deterministic policy is A-target, the Polyak average of A: A itself
-# balances the pole at one evaluation and lets the cart drift off the track at the next. [256, 256], as DDPG and SAC
+# The deterministic policy is A-target, the Polyak average of A (predict_with_target): A itself balances the pole at
+# one evaluation and lets the cart drift off the track at the next (docs/algorithm.md, "Survival tasks"). With it the
+# defaults last the 500 steps on 5 of 5 seeds at the end, where A ends at 100, 10, 90, 100 and 100 % (defaults_cartpole)
 RewardFreeCartPoleContinuous-v1:
   n_timesteps: 20000
   policy: 'MlpPolicy'
   batch_size: 256
   learning_starts: 1000
-  random_action_repeat: 1
   predict_with_target: True
-  policy_kwargs: "dict(net_arch=[256, 256])"
+  policy_kwargs: "dict(net_arch=[64, 64])"
 
 # learning_starts as the zoo's DDPG and TD3 on LunarLanderContinuous-v3. A survival task until it lands, as CartPole:
 # plain epsilon-greedy and A-target deployed. P predicts each coordinate's change in units of its standard deviation
