@@ -4,6 +4,7 @@ an action under eq. 4 over ``actor_horizon`` steps of A, and the best of random 
 """
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import torch as th
 from stable_baselines3.common.preprocessing import get_action_dim
@@ -17,6 +18,18 @@ def draw_residuals(residuals: th.Tensor | None, n: int) -> th.Tensor | None:
     if residuals is None:
         return None
     return residuals[th.randint(len(residuals), (n,), device=residuals.device)]
+
+
+class ImaginedRollout(NamedTuple):
+    """An imagined rollout s_1 ... s_H of ``Imagination.rollout``."""
+
+    #: the imagined states, shape (H, batch, *obs_shape)
+    states: th.Tensor
+    #: Ŵ's probability q_k that step k+1 ends the episode for k < H - 1, shape (H - 1, batch, 1)
+    end_probabilities: th.Tensor
+    #: the states' features (``RFPGPolicy.features``), shape (H, batch, features_dim); None where the networks extract
+    #: their own
+    features: th.Tensor | None
 
 
 class Imagination:
@@ -60,39 +73,64 @@ class Imagination:
         self.state_quantities = state_quantities
         self.value_bonus = value_bonus
 
-    def target_actions(self, observations: th.Tensor) -> th.Tensor:
-        """A-target's action with clipped Gaussian noise (target policy smoothing), shape (batch, action_dim)."""
-        actions = self.policy.actor_target(observations)
+    def target_actions(self, observations: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
+        """
+        A-target's action with clipped Gaussian noise (target policy smoothing), shape (batch, action_dim).
+
+        :param features: the features of ``observations`` (``RFPGPolicy.features``), None: A-target extracts them
+        """
+        actions = self.policy.actor_target(observations, features)
         if self.target_policy_noise > 0:
             noise = th.randn_like(actions) * self.target_policy_noise
             actions = (actions + noise.clamp(-self.target_noise_clip, self.target_noise_clip)).clamp(-1, 1)
         return actions
 
-    def rollout(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
+    def rollout(
+        self, observations: th.Tensor, residuals: th.Tensor | None = None, features: th.Tensor | None = None
+    ) -> ImaginedRollout:
         """
         An imagined rollout of ``horizon`` steps from s_0 = s through P and A-target: s_{k+1} = P(s_k, A-target(s_k) +
-        clipped noise).
+        clipped noise). Where the networks share their features extractor, each state's features are extracted once,
+        for A-target and P at the next step and for G-target.
 
-        :return: the imagined states s_1 ... s_H stacked, shape (horizon, batch, *obs_shape), and Ŵ's probability
-            q_k that step k+1 ends the episode for k < H - 1, shape (horizon - 1, batch, 1)
+        :param features: the features of ``observations`` (``RFPGPolicy.features``), None: extracted here
         """
-        predictor = self.policy.predictor
+        policy, predictor = self.policy, self.policy.predictor
         obs, n = observations, len(observations)
-        imagined, end_probabilities = [], []
-        for _ in range(self.horizon - 1):
-            obs, end_probability = predictor.imagine(obs, self.target_actions(obs), draw_residuals(residuals, n))
+        if features is None:
+            features = policy.features(obs)
+        imagined, imagined_features, end_probabilities = [], [], []
+        for step in range(self.horizon):
+            actions, noise = self.target_actions(obs, features), draw_residuals(residuals, n)
+            if step < self.horizon - 1:
+                obs, end_probability = predictor.imagine(obs, actions, noise, features)
+                end_probabilities.append(end_probability)
+            else:
+                obs = predictor(obs, actions, noise, features)
+            features = policy.features(obs)
             imagined.append(obs)
-            end_probabilities.append(end_probability)
-        imagined.append(predictor(obs, self.target_actions(obs), draw_residuals(residuals, n)))
+            imagined_features.append(features)
         no_steps = th.zeros((0, n, 1), device=observations.device)
-        return th.stack(imagined), th.stack(end_probabilities) if end_probabilities else no_steps
+        return ImaginedRollout(
+            th.stack(imagined),
+            th.stack(end_probabilities) if end_probabilities else no_steps,
+            None if features is None else th.stack(imagined_features),
+        )
 
-    def value_targets(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> th.Tensor:
-        """eq. 5 unrolled ``horizon`` steps through P and A-target (``rollout``, ``value``), shape (batch, 1)."""
-        states, end_probabilities = self.rollout(observations, residuals)
+    def value_targets(
+        self, observations: th.Tensor, residuals: th.Tensor | None = None, features: th.Tensor | None = None
+    ) -> th.Tensor:
+        """
+        eq. 5 unrolled ``horizon`` steps through P and A-target (``rollout``, ``value``), shape (batch, 1).
+
+        :param features: the features of ``observations`` (``RFPGPolicy.features``), None: extracted here
+        """
+        rollout = self.rollout(observations, residuals, features)
         # G-target of every imagined state in one batched pass: (horizon, batch, 1)
-        values = self.policy.value_net_target(states.flatten(end_dim=1)).min(dim=1, keepdim=True).values
-        return self.value(states, values.reshape(self.horizon, -1, 1), end_probabilities)
+        states_features = None if rollout.features is None else rollout.features.flatten(end_dim=1)
+        values = self.policy.value_net_target(rollout.states.flatten(end_dim=1), states_features)
+        values = values.min(dim=1, keepdim=True).values.reshape(self.horizon, -1, 1)
+        return self.value(rollout.states, values, rollout.end_probabilities)
 
     def value(self, states: th.Tensor, values: th.Tensor, end_probabilities: th.Tensor) -> th.Tensor:
         """
@@ -118,7 +156,12 @@ class Imagination:
         return values
 
     def policy_value(
-        self, observations: th.Tensor, actions: th.Tensor, value_net: ValueNet, residuals: th.Tensor | None = None
+        self,
+        observations: th.Tensor,
+        actions: th.Tensor,
+        value_net: ValueNet,
+        residuals: th.Tensor | None = None,
+        features: th.Tensor | None = None,
     ) -> th.Tensor:
         """
         eq. 4 over ``actor_horizon`` steps: the imagined value (``value``) of the rollout that takes ``actions`` in s and
@@ -129,16 +172,19 @@ class Imagination:
         :param observations: s, shape (batch, *obs_shape)
         :param actions: a, shape (batch, action_dim)
         :param value_net: G, or G-target
+        :param features: the features of ``observations`` (``RFPGPolicy.features``), None: extracted here
         """
         predictor, n = self.policy.predictor, len(observations)
         if self.actor_horizon == 1:
-            return self.action_values(predictor(observations, actions, draw_residuals(residuals, n)), value_net)
+            return self.action_values(predictor(observations, actions, draw_residuals(residuals, n), features), value_net)
         obs, action = observations, actions
         states, end_probabilities = [], []
         for step in range(self.actor_horizon):
             if step > 0:
+                # The imagined states carry A's gradient: A and P extract their features themselves
+                features = None
                 action = self.policy.actor(obs)
-            obs, end_probability = predictor.imagine(obs, action, draw_residuals(residuals, n))
+            obs, end_probability = predictor.imagine(obs, action, draw_residuals(residuals, n), features)
             states.append(obs)
             # Ŵ is trained only with horizon > 1; without it no imagined step ends the episode
             end_probabilities.append(end_probability.detach() if self.horizon > 1 else th.zeros_like(end_probability))
@@ -147,16 +193,20 @@ class Imagination:
         # q_k: the probability that s_{k+1} ends the episode, for k < H - 1 (the last state takes the rest)
         return self.value(stacked, values, th.stack(end_probabilities[:-1]))
 
-    def best_sampled_actions(self, observations: th.Tensor, value_net: ValueNet) -> tuple[th.Tensor, th.Tensor]:
+    def best_sampled_actions(
+        self, observations: th.Tensor, value_net: ValueNet, features: th.Tensor | None = None
+    ) -> tuple[th.Tensor, th.Tensor]:
         """
         The best of ``n_action_samples`` uniformly random actions under ``policy_value`` and its value, shapes
         (batch, action_dim) and (batch, 1). Must be called under ``th.no_grad()``.
+
+        :param features: the features of ``observations`` (``RFPGPolicy.features``), None: extracted here
         """
         batch_size, n_samples = observations.shape[0], self.n_action_samples
         action_dim = get_action_dim(self.policy.action_space)
         candidates = th.rand((batch_size, n_samples, action_dim), device=observations.device) * 2 - 1
         if self.actor_horizon == 1:
-            predicted = self.policy.predictor.predict_candidates(observations, candidates)
+            predicted = self.policy.predictor.predict_candidates(observations, candidates, features)
             values = self.action_values(predicted, value_net)
         else:
             repeated = observations.repeat_interleave(n_samples, dim=0)

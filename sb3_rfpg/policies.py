@@ -9,7 +9,7 @@ from stable_baselines3.common.policies import BaseModel, BasePolicy
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from stable_baselines3.td3.policies import Actor
+from stable_baselines3.td3 import policies as td3_policies
 from torch import nn
 
 from sb3_rfpg.features import (
@@ -22,6 +22,15 @@ from sb3_rfpg.features import (
 from sb3_rfpg.world_model import ObservationChangeModel, PredictionNet
 
 NET_ARCH_KEYS = ("pi", "vf", "pn")
+
+
+class Actor(td3_policies.Actor):
+    """TD3's actor network A(s), which can also act on the features of s extracted beforehand (``RFPGPolicy.features``)."""
+
+    def forward(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
+        if features is None:
+            features = self.extract_features(obs, self.features_extractor)
+        return self.mu(features)
 
 
 class EnsembleLinear(nn.Module):
@@ -85,9 +94,13 @@ class ValueNet(BaseModel):
         layers.append(EnsembleLinear(n_values, sizes[-1], 1))
         self.value_networks = nn.Sequential(*layers)
 
-    def forward(self, obs: th.Tensor) -> th.Tensor:
-        """:return: the value of every network, shape (batch, n_values)"""
-        features = self.extract_features(obs, self.features_extractor)
+    def forward(self, obs: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
+        """
+        :param features: the features of ``obs`` extracted beforehand (``RFPGPolicy.features``), None: extracted here
+        :return: the value of every network, shape (batch, n_values)
+        """
+        if features is None:
+            features = self.extract_features(obs, self.features_extractor)
         values = self.value_networks(features.unsqueeze(0).expand(self.n_values, -1, -1))  # (n_values, batch, 1)
         return values.squeeze(-1).T
 
@@ -197,6 +210,8 @@ class RFPGPolicy(BasePolicy):
                 self.features_extractor_kwargs = {"n_frequencies": 0, **self.features_extractor_kwargs}
         # The coordinates with an infinite bound: the networks see them standardised (standardize_unbounded)
         self.unbounded = th.as_tensor(~bounded_coordinates(cast(spaces.Box, self.network_observation_space)))
+        # Whether every network holds the same features extractor (features); set once A is built
+        self.shares_features = False
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
@@ -214,6 +229,9 @@ class RFPGPolicy(BasePolicy):
     def _build_networks(self) -> None:
         # Algorithm 1 line 1: initialise A, P and G with random weights
         self.actor = self.make_actor()
+        # An extractor without parameters is a fixed function of s: every network holds A's, and a gradient step
+        # extracts the features of each state once for all of them (features)
+        self.shares_features = not any(True for _ in self.actor.features_extractor.parameters())
         self.value_net = self.make_value_net()
         self.predictor = self.make_predictor()
         # Algorithm 1 line 2: the targets start as copies
@@ -232,8 +250,21 @@ class RFPGPolicy(BasePolicy):
         """The Polyak averages of trained networks: A-target and G-target."""
         return [self.actor_target, self.value_net_target]
 
+    def features(self, observations: th.Tensor) -> th.Tensor | None:
+        """
+        The features of ``observations`` that every network sees, where they share their features extractor
+        (``shares_features``); None where each network extracts its own.
+        """
+        if not self.shares_features:
+            return None
+        return self.actor.extract_features(observations, self.actor.features_extractor)
+
     def _net_kwargs(self, key: str) -> dict[str, Any]:
-        features_extractor = self.features_extractor_class(self.network_observation_space, **self.features_extractor_kwargs)
+        if self.shares_features:
+            features_extractor = self.actor.features_extractor
+        else:
+            space, kwargs = self.network_observation_space, self.features_extractor_kwargs
+            features_extractor = self.features_extractor_class(space, **kwargs)
         return dict(
             observation_space=self.network_observation_space,
             action_space=self.action_space,

@@ -323,7 +323,9 @@ class RFPG(OffPolicyAlgorithm):
             into_targets = self.replay_buffer.sample_targets(self.target_batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
         if into_targets is not None:
             samples = StateQuantitySamples(*(th.cat(pair) for pair in zip(samples, into_targets, strict=True)))
-        return TrainingBatch(samples, batch_size)
+        with th.no_grad():
+            features = self.policy.features(samples.observations)
+        return TrainingBatch(samples, batch_size, features)
 
     def _value_targets(self, batch: "TrainingBatch", residuals: th.Tensor | None = None) -> th.Tensor:
         """
@@ -333,11 +335,28 @@ class RFPG(OffPolicyAlgorithm):
         :param residuals: P's residuals on the batch, drawn from as imagined next states' noise (``residual_noise``)
         """
         sampled = batch.sampled
-        targets = self.imagination.value_targets(sampled.observations, residuals)
+        targets = self.imagination.value_targets(sampled.observations, residuals, batch.sampled_features)
         if self.outcome_bound:
             targets = outcome_bounded(targets, sampled.steps_to_outcome, sampled.outcomes, self.gamma)
         # eq. 5: V(s) = gamma * V(next), bounded by the special states' values
         return targets.clamp(-1.0, 1.0)
+
+    def _regressed_states(self, batch: "TrainingBatch", special_rows: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
+        """
+        The states that eq. 6 regresses G on, the sampled states followed by the batch's special next states, and their
+        features (None where each network extracts its own).
+
+        :param special_rows: which of the batch's next states are special, shape (batch,)
+        """
+        special_next = batch.samples.next_observations[special_rows]
+        states = th.cat([batch.sampled.observations, special_next])
+        sampled_features = batch.sampled_features
+        if sampled_features is None:
+            return states, None
+        with th.no_grad():
+            special_features = self.policy.features(special_next)
+        assert special_features is not None
+        return states, th.cat([sampled_features, special_features])
 
     def _train_extension(self, sampled: StateQuantitySamples) -> None:
         """A subclass's own updates on the sampled transitions, after G's and before A's; RFPG has none."""
@@ -352,20 +371,24 @@ class RFPG(OffPolicyAlgorithm):
         """
         return F.mse_loss(values, targets.expand_as(values))
 
-    def _actor_loss(self, observations: th.Tensor, residuals: th.Tensor | None = None) -> th.Tensor:
+    def _actor_loss(
+        self, observations: th.Tensor, residuals: th.Tensor | None = None, features: th.Tensor | None = None
+    ) -> th.Tensor:
         """
         eq. 4, -G(P(s, A(s))) averaged over the states (the gradient flows through P and G into A), plus the
         policy-improvement term that pulls A(s) towards the best of ``n_action_samples`` random actions where
         G(P(s, .)) rates it higher.
+
+        :param features: the features of ``observations`` (``RFPGPolicy.features``), None: extracted by each network
         """
-        policy_actions = self.actor(observations)
-        action_values = self.imagination.policy_value(observations, policy_actions, self.value_net, residuals)
+        policy_actions = self.actor(observations, features)
+        action_values = self.imagination.policy_value(observations, policy_actions, self.value_net, residuals, features)
         actor_loss = -action_values.mean()
         if self.n_action_samples > 0:
             n_improved = self.improvement_batch_size or len(observations)
             with th.no_grad():
                 improvement_actions, improvement_values = self.imagination.best_sampled_actions(
-                    observations[:n_improved], self.value_net
+                    observations[:n_improved], self.value_net, None if features is None else features[:n_improved]
                 )
             better = (improvement_values > action_values[:n_improved].detach()).float()
             distances = ((policy_actions[:n_improved] - improvement_actions) ** 2).sum(dim=1, keepdim=True)
@@ -402,6 +425,7 @@ class RFPG(OffPolicyAlgorithm):
                 batch.samples.next_observations,
                 special.float() if self.horizon > 1 else None,
                 n_predicted=batch.n_sampled,
+                features=batch.features,
             )
             if special_loss is not None:
                 special_losses.append(special_loss.item())
@@ -419,7 +443,7 @@ class RFPG(OffPolicyAlgorithm):
 
             # Line 9, eq. 6: optimize the value network G on the sampled states and the batch's special next states
             special_rows = special.squeeze(1)
-            values = self.value_net(th.cat([sampled.observations, batch.samples.next_observations[special_rows]]))
+            values = self.value_net(*self._regressed_states(batch, special_rows))
             value_loss = self._value_loss(values, th.cat([value_targets, batch.samples.state_quantities[special_rows]]))
             value_losses.append(value_loss.item())
             self.value_net.optimizer.zero_grad()
@@ -432,7 +456,7 @@ class RFPG(OffPolicyAlgorithm):
             # Delayed policy updates (policy_delay=1: every step, as in Algorithm 1)
             if self._n_updates % self.policy_delay == 0:
                 # Line 10, eq. 4: optimize the action network A; only A's parameters receive the gradient
-                actor_loss = self._actor_loss(sampled.observations, residuals)
+                actor_loss = self._actor_loss(sampled.observations, residuals, batch.sampled_features)
                 actor_losses.append(actor_loss.item())
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward(inputs=list(self.actor.parameters()))

@@ -38,11 +38,19 @@ class TrainingBatch(NamedTuple):
 
     samples: StateQuantitySamples
     n_sampled: int
+    #: the features of ``samples.observations`` that every network sees (``RFPGPolicy.features``), None where each
+    #: network extracts its own
+    features: th.Tensor | None = None
 
     @property
     def sampled(self) -> StateQuantitySamples:
         """The first ``n_sampled`` transitions: the states whose value targets (eq. 5) and actions (eq. 4) are learned."""
         return StateQuantitySamples(*(tensor[: self.n_sampled] for tensor in self.samples))
+
+    @property
+    def sampled_features(self) -> th.Tensor | None:
+        """The features of the ``sampled`` states, None without ``features``."""
+        return None if self.features is None else self.features[: self.n_sampled]
 
     @property
     def special(self) -> th.Tensor:

@@ -51,9 +51,14 @@ class ObservationChangeModel(BaseModel):
         )
         self.register_buffer("predicted_mask", th.as_tensor(mask))
 
-    def _inputs(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """:return: the features of s and the action a, the input of every model of the change"""
-        return th.cat([self.extract_features(obs, self.features_extractor), actions], dim=1)
+    def _inputs(self, obs: th.Tensor, actions: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
+        """
+        :param features: the features of ``obs`` extracted beforehand (``RFPGPolicy.features``), None: extracted here
+        :return: the features of s and the action a, the input of every model of the change
+        """
+        if features is None:
+            features = self.extract_features(obs, self.features_extractor)
+        return th.cat([features, actions], dim=1)
 
     def delta_target(self, obs: th.Tensor, next_obs: th.Tensor) -> th.Tensor:
         """:return: the label of eq. 7 in the units of the predicted change, shape (batch, obs_dim)"""
@@ -113,17 +118,22 @@ class PredictionNet(ObservationChangeModel):
         self.delta_net = nn.Sequential(*create_mlp(input_dim, self.obs_dim, net_arch, activation_fn))
         self.special_net = nn.Sequential(*create_mlp(input_dim, 1, net_arch, activation_fn))
 
-    def predict(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    def predict(self, obs: th.Tensor, actions: th.Tensor, features: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
         """
         The predicted (s' - s) / half_width and Ŵ(s, a), shapes (batch, obs_dim) and (batch, 1); the features of s are
         extracted once for both networks.
+
+        :param features: the features of ``obs`` extracted beforehand (``RFPGPolicy.features``), None: extracted here
         """
-        inputs = self._inputs(obs, actions)
+        inputs = self._inputs(obs, actions, features)
         return self._delta(self.delta_net(inputs)), self.special_net(inputs)
 
-    def predict_delta(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """:return: the predicted (s' - s) / half_width, shape (batch, obs_dim)"""
-        return self._delta(self.delta_net(self._inputs(obs, actions)))
+    def predict_delta(self, obs: th.Tensor, actions: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
+        """
+        :param features: the features of ``obs`` extracted beforehand (``RFPGPolicy.features``), None: extracted here
+        :return: the predicted (s' - s) / half_width, shape (batch, obs_dim)
+        """
+        return self._delta(self.delta_net(self._inputs(obs, actions, features)))
 
     def _delta(self, output: th.Tensor) -> th.Tensor:
         """``delta_net``'s output in the units of ``predict_delta``, the coordinates that no step changes zeroed"""
@@ -148,6 +158,7 @@ class PredictionNet(ObservationChangeModel):
         next_obs: th.Tensor,
         special_labels: th.Tensor | None = None,
         n_predicted: int | None = None,
+        features: th.Tensor | None = None,
     ) -> tuple[th.Tensor, th.Tensor | None, th.Tensor]:
         """
         The losses of the world model on a batch of transitions.
@@ -158,15 +169,17 @@ class PredictionNet(ObservationChangeModel):
 
         :param special_labels: 1.0 where s' is special, 0.0 elsewhere, shape (batch, 1); None: Ŵ is not trained
         :param n_predicted: number of leading transitions that eq. 7 is computed on (None: all)
+        :param features: the features of ``obs`` extracted beforehand (``RFPGPolicy.features``), None: extracted here
         :return: eq. 7's loss, Ŵ's loss (None without labels) and P's residuals s' - P(s, a) on those transitions
             (detached, in normalised delta units), samples of the env's noise around the mean next state
         """
         n_predicted = len(obs) if n_predicted is None else n_predicted
         special_loss = None
         if special_labels is None:
-            predicted_delta = self.predict_delta(obs[:n_predicted], actions[:n_predicted])
+            predicted_features = None if features is None else features[:n_predicted]
+            predicted_delta = self.predict_delta(obs[:n_predicted], actions[:n_predicted], predicted_features)
         else:
-            predicted_delta, special_logits = self.predict(obs, actions)
+            predicted_delta, special_logits = self.predict(obs, actions, features)
             predicted_delta = predicted_delta[:n_predicted]
             n_special = special_labels.sum()
             pos_weight = (len(special_labels) - n_special) / n_special.clamp(min=1.0)
@@ -192,22 +205,29 @@ class PredictionNet(ObservationChangeModel):
         next_obs = th.clamp(next_obs, self.low, self.high)
         return next_obs.reshape((-1, *self.obs_shape))
 
-    def forward(self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None) -> th.Tensor:
-        """:return: the predicted next observation p = P(s, a) (plus ``noise``, as in ``next_observation``)"""
-        return self.next_observation(obs, self.predict_delta(obs, actions), noise)
+    def forward(
+        self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None, features: th.Tensor | None = None
+    ) -> th.Tensor:
+        """
+        :param features: the features of ``obs`` extracted beforehand (``RFPGPolicy.features``), None: extracted here
+        :return: the predicted next observation p = P(s, a) (plus ``noise``, as in ``next_observation``)
+        """
+        return self.next_observation(obs, self.predict_delta(obs, actions, features), noise)
 
-    def predict_candidates(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    def predict_candidates(self, obs: th.Tensor, actions: th.Tensor, features: th.Tensor | None = None) -> th.Tensor:
         """
         P(s, a_j) for several candidate actions a_j of each state: the features of s and their part of the first
         layer are computed once per state, not once per candidate, as ``forward`` on repeated states would.
 
         :param obs: shape (batch, *obs_shape)
         :param actions: shape (batch, n_candidates, action_dim)
+        :param features: the features of ``obs`` extracted beforehand (``RFPGPolicy.features``), None: extracted here
         :return: the predicted next observations, shape (batch * n_candidates, *obs_shape), candidates of a state
             consecutive
         """
         batch_size, n_candidates = actions.shape[:2]
-        features = self.extract_features(obs, self.features_extractor)
+        if features is None:
+            features = self.extract_features(obs, self.features_extractor)
         first = self.delta_net[0]
         assert isinstance(first, nn.Linear)
         n_features = features.shape[1]
@@ -217,10 +237,14 @@ class PredictionNet(ObservationChangeModel):
         predicted_delta = self._delta(self.delta_net[1:](hidden))
         return self.next_observation(obs.repeat_interleave(n_candidates, dim=0), predicted_delta)
 
-    def imagine(self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
+    def imagine(
+        self, obs: th.Tensor, actions: th.Tensor, noise: th.Tensor | None = None, features: th.Tensor | None = None
+    ) -> tuple[th.Tensor, th.Tensor]:
         """
         One imagined step: p = P(s, a) (plus ``noise``, as in ``next_observation``) and the probability that the step
         ends the episode, shapes (batch, *obs_shape) and (batch, 1).
+
+        :param features: the features of ``obs`` extracted beforehand (``RFPGPolicy.features``), None: extracted here
         """
-        predicted_delta, special_logit = self.predict(obs, actions)
+        predicted_delta, special_logit = self.predict(obs, actions, features)
         return self.next_observation(obs, predicted_delta, noise), th.sigmoid(special_logit)

@@ -203,7 +203,7 @@ def test_imagined_target_stops_where_the_predicted_goal_is_reached():
     model = hand_set_goal_model(imagined_goal_w=True)
     observations = th.tensor([[0.5, 0.5, 0.5, 0.5, 2.5, 0.5]])
     with th.no_grad():
-        states, _ = model.imagination.rollout(observations)
+        states = model.imagination.rollout(observations).states
         # P leaves the desired goal as it is
         assert th.all(states[..., 4:] == th.tensor([2.5, 0.5]))
         assert model.imagination.value_targets(observations).item() == pytest.approx(0.25)

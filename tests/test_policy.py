@@ -7,6 +7,7 @@ import torch as th
 from gymnasium import spaces
 from helpers import ENV_ID, NETWORKS, make_model, sample_observations
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
 from torch.nn.utils import parameters_to_vector
@@ -62,7 +63,7 @@ def test_perfect_predictor_reproduces_next_observation(vec_normalize):
     model.learn(300)
     data = model.replay_buffer.sample(256, env=model.get_vec_normalize_env())
     predictor = model.predictor
-    predictor.predict_delta = lambda obs, actions: predictor.delta_target(obs, data.next_observations)
+    predictor.predict_delta = lambda obs, actions, features=None: predictor.delta_target(obs, data.next_observations)
     with th.no_grad():
         predicted = predictor(data.observations, data.actions)
     th.testing.assert_close(predicted, data.next_observations)
@@ -250,6 +251,55 @@ def test_fourier_features_extractor(tmp_path):
     model.save(tmp_path / "fourier")
     loaded = RFPG.load(tmp_path / "fourier")
     observations = np.random.default_rng(0).uniform(0, 4, size=(8, 2)).astype(np.float32)
+    np.testing.assert_array_equal(
+        loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
+    )
+
+
+class LearnedFeatures(BaseFeaturesExtractor):
+    """A features extractor with parameters of its own: one linear layer."""
+
+    def __init__(self, observation_space: spaces.Box, features_dim: int = 8):
+        super().__init__(observation_space, features_dim)
+        self.linear = nn.Linear(int(np.prod(observation_space.shape)), features_dim)
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        return th.relu(self.linear(observations))
+
+
+def test_networks_share_a_features_extractor_without_parameters():
+    model = make_model(seed=0)
+    networks = [model.actor, model.actor_target, model.value_net, model.value_net_target, model.predictor]
+    assert model.policy.shares_features
+    assert len({id(network.features_extractor) for network in networks}) == 1
+    observations = th.as_tensor(sample_observations(32))
+    features = model.policy.features(observations)
+    assert features is not None and features.shape == (32, model.actor.features_extractor.features_dim)
+    # The shared features give the value targets of each network's own extraction, bit for bit
+    th.manual_seed(0)
+    with th.no_grad():
+        shared = model.imagination.value_targets(observations, features=features)
+    model.policy.shares_features = False
+    assert model.policy.features(observations) is None
+    th.manual_seed(0)
+    with th.no_grad():
+        own = model.imagination.value_targets(observations)
+    assert th.equal(shared, own)
+
+
+def test_networks_keep_their_own_features_extractor_with_parameters(tmp_path):
+    model = make_model(policy_kwargs=dict(net_arch=[16, 16], features_extractor_class=LearnedFeatures), seed=0)
+    networks = [model.actor, model.value_net, model.predictor]
+    assert not model.policy.shares_features
+    assert len({id(network.features_extractor) for network in networks}) == 3
+    assert model.policy.features(th.zeros((1, 2))) is None
+    before = parameters_to_vector(model.predictor.features_extractor.parameters()).clone()
+    model.learn(150)
+    # P's own extractor learns with eq. 7
+    assert not th.equal(before, parameters_to_vector(model.predictor.features_extractor.parameters()))
+    model.save(tmp_path / "learned_features")
+    loaded = RFPG.load(tmp_path / "learned_features", custom_objects={"policy_kwargs": model.policy_kwargs})
+    observations = sample_observations(8)
     np.testing.assert_array_equal(
         loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
     )

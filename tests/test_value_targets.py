@@ -62,7 +62,7 @@ def test_imagine_follows_the_prediction_network(horizon):
     model = hand_set_model(horizon, delta=(0.5, 0.0), special_logit=0.0)
     observations = th.tensor([[0.5, 0.5], [1.5, 2.5]])
     with th.no_grad():
-        states, end_probabilities = model.imagination.rollout(observations)
+        states, end_probabilities, _ = model.imagination.rollout(observations)
     steps = th.arange(1, horizon + 1, dtype=th.float32).reshape(-1, 1, 1)
     # One cell to the right per step, clipped to the lake's edge at 4
     expected = (observations + steps * th.tensor([1.0, 0.0])).clamp(max=4.0)
@@ -86,7 +86,7 @@ def test_imagine_adds_drawn_residuals(horizon, residual, expected_x):
     # Every imagined step draws a residual from the ones given; with a single one, every draw is that one
     model = hand_set_model(horizon, delta=(0.5, 0.0), special_logit=0.0)
     with th.no_grad():
-        states, _ = model.imagination.rollout(th.tensor([[0.5, 0.5]]), th.tensor([[residual, 0.0]]))
+        states = model.imagination.rollout(th.tensor([[0.5, 0.5]]), th.tensor([[residual, 0.0]])).states
     assert states[-1, 0].tolist() == pytest.approx([expected_x, 0.5])
 
 
@@ -209,7 +209,7 @@ def test_policy_rollout_value_ends_where_p_predicts_an_end():
     model = make_model(horizon=3, actor_horizon=3, seed=0)
     model.imagination.action_values = lambda states, value_net: states[:, :1] / 10
 
-    def imagine(obs, actions, noise=None):
+    def imagine(obs, actions, noise=None, features=None):
         next_obs = obs + th.tensor([1.0, 0.0])
         return next_obs, (next_obs[:, :1] >= 2.5).float()
 

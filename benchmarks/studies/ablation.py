@@ -188,8 +188,8 @@ def oracle_w_rfpg(env_id: str):
             super()._setup_model()
             predictor = self.predictor
 
-            def imagine(obs, actions, noise=None):
-                next_obs = predictor(obs, actions, noise)
+            def imagine(obs, actions, noise=None, features=None):
+                next_obs = predictor(obs, actions, noise, features)
                 special = lake.state_quantity(next_obs.cpu().numpy()) != 0
                 return next_obs, th.as_tensor(special, dtype=th.float32, device=next_obs.device).reshape(-1, 1)
 
