@@ -250,10 +250,12 @@ class RFPGPolicy(BasePolicy):
         """The Polyak averages of trained networks: A-target and G-target."""
         return [self.actor_target, self.value_net_target]
 
+    @th.no_grad()
     def features(self, observations: th.Tensor) -> th.Tensor | None:
         """
         The features of ``observations`` that every network sees, where they share their features extractor
-        (``shares_features``); None where each network extracts its own.
+        (``shares_features``); None where each network extracts its own. Without a gradient: for stored states and
+        for imagined ones that no loss differentiates through.
         """
         if not self.shares_features:
             return None

@@ -323,9 +323,7 @@ class RFPG(OffPolicyAlgorithm):
             into_targets = self.replay_buffer.sample_targets(self.target_batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
         if into_targets is not None:
             samples = StateQuantitySamples(*(th.cat(pair) for pair in zip(samples, into_targets, strict=True)))
-        with th.no_grad():
-            features = self.policy.features(samples.observations)
-        return TrainingBatch(samples, batch_size, features)
+        return TrainingBatch(samples, batch_size, self.policy.features(samples.observations))
 
     def _value_targets(self, batch: "TrainingBatch", residuals: th.Tensor | None = None) -> th.Tensor:
         """
@@ -340,23 +338,6 @@ class RFPG(OffPolicyAlgorithm):
             targets = outcome_bounded(targets, sampled.steps_to_outcome, sampled.outcomes, self.gamma)
         # eq. 5: V(s) = gamma * V(next), bounded by the special states' values
         return targets.clamp(-1.0, 1.0)
-
-    def _regressed_states(self, batch: "TrainingBatch", special_rows: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
-        """
-        The states that eq. 6 regresses G on, the sampled states followed by the batch's special next states, and their
-        features (None where each network extracts its own).
-
-        :param special_rows: which of the batch's next states are special, shape (batch,)
-        """
-        special_next = batch.samples.next_observations[special_rows]
-        states = th.cat([batch.sampled.observations, special_next])
-        sampled_features = batch.sampled_features
-        if sampled_features is None:
-            return states, None
-        with th.no_grad():
-            special_features = self.policy.features(special_next)
-        assert special_features is not None
-        return states, th.cat([sampled_features, special_features])
 
     def _train_extension(self, sampled: StateQuantitySamples) -> None:
         """A subclass's own updates on the sampled transitions, after G's and before A's; RFPG has none."""
@@ -443,7 +424,7 @@ class RFPG(OffPolicyAlgorithm):
 
             # Line 9, eq. 6: optimize the value network G on the sampled states and the batch's special next states
             special_rows = special.squeeze(1)
-            values = self.value_net(*self._regressed_states(batch, special_rows))
+            values = self.value_net(*batch.regressed_states(special_rows, self.policy.features))
             value_loss = self._value_loss(values, th.cat([value_targets, batch.samples.state_quantities[special_rows]]))
             value_losses.append(value_loss.item())
             self.value_net.optimizer.zero_grad()

@@ -3,6 +3,7 @@ The value targets of eq. 5 as pure functions of tensors: which next states are s
 an imagined rollout and the outcome bound.
 """
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import torch as th
@@ -56,6 +57,23 @@ class TrainingBatch(NamedTuple):
     def special(self) -> th.Tensor:
         """The special next states of the batch (``special_states``), shape (n, 1)."""
         return special_states(self.samples)
+
+    def regressed_states(
+        self, special_rows: th.Tensor, features: Callable[[th.Tensor], th.Tensor | None]
+    ) -> tuple[th.Tensor, th.Tensor | None]:
+        """
+        The states that eq. 6 regresses G on, the sampled states followed by the batch's special next states, and their
+        features (None without ``features``).
+
+        :param special_rows: which of the batch's next states are special, shape (batch,)
+        :param features: the features of states (``RFPGPolicy.features``)
+        """
+        special_next = self.samples.next_observations[special_rows]
+        states = th.cat([self.samples.observations[: self.n_sampled], special_next])
+        special_features = features(special_next)
+        if self.features is None or special_features is None:
+            return states, None
+        return states, th.cat([self.features[: self.n_sampled], special_features])
 
 
 def imagined_value(values: th.Tensor, end_probabilities: th.Tensor, gamma: float) -> th.Tensor:
