@@ -109,12 +109,13 @@ class Imagination:
                 obs = predictor(obs, actions, noise, features)
             features = policy.features(obs)
             imagined.append(obs)
-            imagined_features.append(features)
+            if features is not None:
+                imagined_features.append(features)
         no_steps = th.zeros((0, n, 1), device=observations.device)
         return ImaginedRollout(
             th.stack(imagined),
             th.stack(end_probabilities) if end_probabilities else no_steps,
-            None if features is None else th.stack(imagined_features),
+            th.stack(imagined_features) if imagined_features else None,
         )
 
     def value_targets(
