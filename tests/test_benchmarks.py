@@ -83,6 +83,31 @@ def test_suite_rerun_trains_the_selected_runs_again(tmp_path, monkeypatch):
         cli.main(["--suite", "smoke", "--output", str(tmp_path), "--rerun", "--report-only"])
 
 
+def test_suite_rerun_never_copies_the_selected_runs_from_other_suites(tmp_path, monkeypatch):
+    import benchmarks.suite.cli as cli
+
+    trained, copied = [], []
+
+    def copy_finished(run, output, others):
+        # As if another committed suite had finished the identical run: copied into this suite's folder
+        copied.append(run)
+        run.folder(output).mkdir(parents=True, exist_ok=True)
+        (run.folder(output) / "result.json").write_text(json.dumps({"run": asdict(run)}))
+        return True
+
+    monkeypatch.setattr(cli, "execute", lambda todo, *args: trained.extend(todo) or [])
+    monkeypatch.setattr(cli, "report", lambda *args: "")
+    monkeypatch.setattr(cli, "recorded", lambda *args: False)
+    monkeypatch.setattr(cli, "copy_finished", copy_finished)
+    runs = suite.plan(suite.SUITES["smoke"])
+    cli.main(["--suite", "smoke", "--committed", "--output", str(tmp_path), "--algos", "rfpg", "--rerun"])
+    # The other suites' runs stand for the runs left out, not for those that --rerun trains again with today's code
+    rerun = [run for run in runs if run.key == "rfpg"]
+    assert trained == rerun
+    assert copied == [run for run in runs if run.key != "rfpg"]
+    assert all(not suite.is_done(run, tmp_path) for run in rerun)
+
+
 def test_value_and_prediction_error():
     env = gym.make("ContinuousFrozenLake8x8-v0").unwrapped
     model = RFPG("MlpPolicy", env, policy_kwargs={"net_arch": [16]})

@@ -138,8 +138,12 @@ def main(argv: list[str] | None = None) -> None:
     todo = [run for run in selected if run not in from_records]
     if others:
         # The report covers the runs that other suites have finished too, also those that --algos leaves out: copied, as
-        # a run of the suite copies them
-        copied = [run for run in runs if not is_done(run, output) and copy_finished(run, output, others)]
+        # a run of the suite copies them; a run that --rerun trains again is never copied
+        copied = [
+            run
+            for run in runs
+            if not (args.rerun and run in selected) and not is_done(run, output) and copy_finished(run, output, others)
+        ]
         if copied:
             print(f"{len(copied)} runs finished by other suites: copied from their identical runs", flush=True)
     # The committed rows: what a run elsewhere is compared with, and the time per step that its runs are expected to take
