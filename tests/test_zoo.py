@@ -62,8 +62,8 @@ def test_hyperparams_files(config):
         assert entry["policy"] == ("MultiInputPolicy" if goal else "MlpPolicy")
         assert (entry.get("replay_buffer_class") == "HerReplayBuffer") == goal
         policy_kwargs = eval(entry["policy_kwargs"])
-        # CartPole has wider networks (docs/algorithm.md, "Survival tasks"), but for the OU variants' earlier rows
-        wide = env_id == suite.CARTPOLE and not config.endswith("_ou")
+        # The baselines have wider networks on CartPole, but for the OU variants' earlier rows; RFPG has its defaults'
+        wide = env_id == suite.CARTPOLE and not config.endswith("_ou") and config != "rfpg"
         assert policy_kwargs.pop("net_arch") == ([256, 256] if wide else [64, 64])
         # The paper's Algorithm 1 has one value network of the observation alone (test_paper_config_is_the_paper_preset);
         # on the lander P predicts standardised changes (docs/algorithm.md, "Standardised changes")
