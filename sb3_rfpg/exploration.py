@@ -1,5 +1,7 @@
 """The random actions of Algorithm 1 line 6, held for a while (temporally-extended epsilon-greedy)."""
 
+from collections.abc import Callable
+
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.preprocessing import get_action_dim
@@ -37,3 +39,24 @@ class HeldRandomActions:
         explore = self.steps_left > 0
         self.steps_left[explore] -= 1
         return explore, self.actions
+
+    def replace(
+        self,
+        actions: np.ndarray,
+        buffer_actions: np.ndarray,
+        exploration_rate: float,
+        scale_action: Callable[[np.ndarray], np.ndarray],
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """
+        The actions of a step with each exploring env's taken by its random action (``sample``).
+
+        :param actions: the actions to take, in the env's units, shape (n_envs, action_dim)
+        :param buffer_actions: the same actions as the replay buffer stores them (scaled to [-1, 1])
+        :param scale_action: maps actions in the env's units to the buffer's
+        :return: the actions to take and to store
+        """
+        explore, random_actions = self.sample(len(actions), exploration_rate)
+        if not explore.any():
+            return actions, buffer_actions
+        explore = explore[:, None]
+        return np.where(explore, random_actions, actions), np.where(explore, scale_action(random_actions), buffer_actions)

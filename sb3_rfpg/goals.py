@@ -306,9 +306,15 @@ def replay_buffer_class_for(
     The replay buffer class of a task: ``replay_buffer_class`` where it suits the observations, else the default
     (``GoalStateQuantityReplayBuffer`` for a goal-conditioned task, ``StateQuantityReplayBuffer`` for a Box task).
 
-    :raises ValueError: if the given class does not suit the observations, with the kind that does
+    :raises ValueError: if the given class reads rewards (no ``StateQuantityReplayBuffer``) or does not suit the
+        observations, with the kind that does
     """
     goal_task = is_goal_space(observation_space)
+    if replay_buffer_class is not None and not issubclass(replay_buffer_class, StateQuantityReplayBuffer):
+        raise ValueError(
+            f"RFPG learns from the state quantity, not the reward: replay_buffer_class must be a subclass of "
+            f"sb3_rfpg.StateQuantityReplayBuffer, got {replay_buffer_class.__name__}"
+        )
     if replay_buffer_class is None:
         return GoalStateQuantityReplayBuffer if goal_task else StateQuantityReplayBuffer
     if goal_task != issubclass(replay_buffer_class, GoalStateQuantityReplayBuffer):

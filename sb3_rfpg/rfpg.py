@@ -15,7 +15,7 @@ from stable_baselines3.common.utils import FloatSchedule, polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
-from sb3_rfpg.buffers import StateQuantityReplayBuffer, StateQuantitySamples, read_state_quantities
+from sb3_rfpg.buffers import StateQuantitySamples, read_state_quantities
 from sb3_rfpg.episodes import settings_from_time_limit, time_limit
 from sb3_rfpg.exploration import HeldRandomActions
 from sb3_rfpg.features import check_observation_space, is_goal_space
@@ -145,11 +145,6 @@ class RFPG(OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ):
-        if replay_buffer_class is not None and not issubclass(replay_buffer_class, StateQuantityReplayBuffer):
-            raise ValueError(
-                f"RFPG learns from the state quantity, not the reward: replay_buffer_class must be a subclass of "
-                f"sb3_rfpg.StateQuantityReplayBuffer, got {replay_buffer_class.__name__}"
-            )
         # Numbers of steps (gradient, env or imagined) and of samples
         for name, value, least in (
             ("policy_delay", policy_delay, 1),
@@ -306,11 +301,7 @@ class RFPG(OffPolicyAlgorithm):
     ) -> tuple[np.ndarray, np.ndarray]:
         # Algorithm 1 line 6: epsilon-greedy, each random action held for up to random_action_repeat steps
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-        explore, random_actions = self._random_actions.sample(n_envs, self.current_exploration_rate)
-        if explore.any():
-            action = np.where(explore[:, None], random_actions, action)
-            buffer_action = np.where(explore[:, None], self.policy.scale_action(random_actions), buffer_action)
-        return action, buffer_action
+        return self._random_actions.replace(action, buffer_action, self.current_exploration_rate, self.policy.scale_action)
 
     def _sample_batch(self, batch_size: int) -> "TrainingBatch":
         """
