@@ -1,10 +1,34 @@
-"""The random actions of Algorithm 1 line 6, held for a while (temporally-extended epsilon-greedy)."""
+"""
+The random actions of Algorithm 1 line 6, held for a while (temporally-extended epsilon-greedy), and the outcomes of
+training so far, which decide when epsilon-greedy starts and which actor acts deterministically.
+"""
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.preprocessing import get_action_dim
+
+from sb3_rfpg.buffers import read_state_quantities
+
+
+def stored_outcomes(infos: list[dict[str, Any]], dones: np.ndarray, relabels: bool) -> tuple[bool, bool]:
+    """
+    Whether one env step stores an outcome (a state with w != 0) and a target (w = +1).
+
+    :param relabels: the replay buffer relabels goals, which makes a target of every complete episode's end
+    """
+    if relabels:
+        done = bool(dones.any())
+        return done, done
+    state_quantities = read_state_quantities(infos)
+    return bool((state_quantities != 0).any()), bool((state_quantities == 1).any())
+
+
+def deploys_target(predict_with_target: bool | None, target_known: bool) -> bool:
+    """Whether deterministic actions come from A-target: as ``predict_with_target`` says, or (None) until a target is known."""
+    return not target_known if predict_with_target is None else predict_with_target
 
 
 class HeldRandomActions:

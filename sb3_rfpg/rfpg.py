@@ -15,9 +15,9 @@ from stable_baselines3.common.utils import FloatSchedule, polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
-from sb3_rfpg.buffers import StateQuantitySamples, read_state_quantities
+from sb3_rfpg.buffers import StateQuantitySamples
 from sb3_rfpg.episodes import settings_from_time_limit, time_limit
-from sb3_rfpg.exploration import HeldRandomActions
+from sb3_rfpg.exploration import HeldRandomActions, deploys_target, stored_outcomes
 from sb3_rfpg.features import check_observation_space, is_goal_space
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer, replay_buffer_class_for
 from sb3_rfpg.imagination import Imagination
@@ -73,7 +73,8 @@ class RFPG(OffPolicyAlgorithm):
     :param actor_horizon: number of imagined steps through P and A that eq. 4 looks ahead; 1 is eq. 4 as it reads.
         More helps where the way to a target first leads away from it (a wall between the two)
     :param predict_with_target: deterministic actions, as ``EvalCallback`` takes, come from A-target, the Polyak
-        average of A; for tasks where successive updates of A swing between success and failure
+        average of A. None: while no target (w = +1) is stored, as where the only outcomes are failures (a pole to
+        balance: G is level over the safe states, and A swings between updates); from A once one is. True: always
     :param target_batch_size: number of transitions into a target state (w = +1) added to each batch, so that eq. 6
         and Ŵ see the rarest states at every step; 0 disables it
     :param waypoints: on a goal-conditioned task, deterministic actions towards a far goal head for a waypoint through
@@ -130,7 +131,7 @@ class RFPG(OffPolicyAlgorithm):
         policy_delay: int = 2,
         horizon: int = 5,
         actor_horizon: int = 1,
-        predict_with_target: bool = False,
+        predict_with_target: bool | None = None,
         target_batch_size: int = 16,
         random_action_repeat: int | None = None,
         waypoints: bool = False,
@@ -196,8 +197,9 @@ class RFPG(OffPolicyAlgorithm):
         self._waypoint_nodes: np.ndarray | None = None
         self._episode_steps = time_limit(self.env) if waypoints else None
         self.observation_statistics: RunningMeanStd | None = None
-        # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome
+        # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome, and a target
         self._outcome_known = False
+        self._target_known = False
 
         if _init_setup_model:
             self._setup_model()
@@ -222,7 +224,8 @@ class RFPG(OffPolicyAlgorithm):
         # The policy says which actor predicts deterministic actions, and a goal buffer recomputes w of relabelled goals
         # with the env (as SB3's HerReplayBuffer does); the caller's kwargs stay as given
         policy_kwargs, buffer_kwargs = self.policy_kwargs, self.replay_buffer_kwargs
-        self.policy_kwargs = {**policy_kwargs, "predict_with_target": self.predict_with_target}
+        deployed_target = deploys_target(self.predict_with_target, self._target_known)
+        self.policy_kwargs = {**policy_kwargs, "predict_with_target": deployed_target}
         if goal_task:
             self.replay_buffer_kwargs = {**buffer_kwargs, "env": self.env}
         super()._setup_model()
@@ -287,11 +290,11 @@ class RFPG(OffPolicyAlgorithm):
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
         if self.observation_statistics is not None:
             self.observation_statistics.update(self.policy.flatten_observations(new_obs, len(dones)))
-        if not self._outcome_known:
-            self._outcome_known = bool((read_state_quantities(infos) != 0).any())
-            # Relabelled goals make targets of every complete episode
-            if isinstance(replay_buffer, GoalStateQuantityReplayBuffer) and replay_buffer.relabels:
-                self._outcome_known = bool(dones.any())
+        if not self._target_known:
+            relabels = isinstance(replay_buffer, GoalStateQuantityReplayBuffer) and replay_buffer.relabels
+            outcome, self._target_known = stored_outcomes(infos, dones, relabels)
+            self._outcome_known = self._outcome_known or outcome
+            self.policy.predict_with_target = deploys_target(self.predict_with_target, self._target_known)
 
     def _sample_action(
         self,

@@ -191,6 +191,28 @@ def test_predict_with_target(predict_with_target):
     np.testing.assert_allclose(model.predict(observations, deterministic=False)[0], actor, atol=1e-6)
 
 
+@pytest.mark.parametrize("start", ["fixed", "random"])
+def test_predict_with_target_until_a_target_is_stored(start, tmp_path):
+    # The default, None: A-target acts deterministically while the only outcomes stored are failures, A once a target is
+    model = make_model(gym.make(ENV_ID, start=start), seed=0 if start == "fixed" else 1)
+    assert model.predict_with_target is None and model.policy.predict_with_target
+    model.learn(300)
+    assert model._outcome_known
+    # From the fixed start these steps end in holes only; from random starts they reach the goal too
+    assert model._target_known == (start == "random")
+    assert model.policy.predict_with_target == (start == "fixed")
+    observations = sample_observations()
+    deployed = model.actor_target if start == "fixed" else model.actor
+    with th.no_grad():
+        expected = model.policy.unscale_action(deployed(th.as_tensor(observations)).numpy())
+    np.testing.assert_allclose(model.predict(observations, deterministic=True)[0], expected, atol=1e-6)
+    # A loaded model deploys the same actor
+    model.save(tmp_path / "model.zip")
+    loaded = RFPG.load(tmp_path / "model.zip")
+    assert loaded.policy.predict_with_target == model.policy.predict_with_target
+    np.testing.assert_allclose(loaded.predict(observations, deterministic=True)[0], expected, atol=1e-6)
+
+
 def test_policy_kwargs_of_the_caller_are_left_as_they_are():
     # Under VecNormalize the networks get the normalised bounds, on a copy of the caller's dict
     policy_kwargs = dict(net_arch=[8])

@@ -29,15 +29,14 @@ RewardFreeMountainCarContinuous-v0:
   learning_starts: 1000
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-# The deterministic policy is A-target, the Polyak average of A (predict_with_target): A itself balances the pole at
-# one evaluation and lets the cart drift off the track at the next (docs/algorithm.md, "Survival tasks"). With it the
-# defaults last the 500 steps on 5 of 5 seeds at the end, where A ends at 100, 10, 90, 100 and 100 % (defaults_cartpole)
+# RFPG's defaults: with no target to reach, the deterministic policy is A-target, the Polyak average of A
+# (predict_with_target=None); A itself balances the pole at one evaluation and lets the cart drift off the track at the
+# next (docs/algorithm.md, "Survival tasks")
 RewardFreeCartPoleContinuous-v1:
   n_timesteps: 20000
   policy: 'MlpPolicy'
   batch_size: 256
   learning_starts: 1000
-  predict_with_target: True
   policy_kwargs: "dict(net_arch=[64, 64])"
 
 # learning_starts as the zoo's DDPG and TD3 on LunarLanderContinuous-v3. A survival task until it lands, as CartPole:
