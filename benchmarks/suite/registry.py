@@ -160,10 +160,10 @@ ALGORITHMS = {
     "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals"),
     # RFPG(policy, env) with no tuning argument: only what each task fixes (rfpg.yml's `defaults` variant)
     "rfpg_defaults": Algorithm("RFPG (defaults)", "rfpg", "rfpg_defaults"),
-    # The defaults with the deterministic action from A-target, the Polyak average of A (the CartPole config's remedy for
-    # a policy that flips between evaluations), alone
+    # The defaults with the deterministic action from A-target, the Polyak average of A, always (the defaults: until a
+    # target is stored)
     "rfpg_defaults_target_deployed": Algorithm(
-        "RFPG (defaults, A-target deployed)", "rfpg", "rfpg_defaults", {"predict_with_target": "True"}
+        "RFPG (defaults, A-target always deployed)", "rfpg", "rfpg_defaults", {"predict_with_target": "True"}
     ),
     # The same with waypoints towards far goals (sb3_rfpg.waypoints): trained as the defaults, evaluated with a plan
     "rfpg_waypoints": Algorithm("RFPG (defaults, waypoints)", "rfpg", "rfpg_defaults", {"waypoints": "True"}),
