@@ -75,11 +75,10 @@ def test_hyperparams_files(config):
             noise = ("ornstein-uhlenbeck", 0.5) if config.endswith("_ou") else ("normal", 0.1)
             assert (entry["noise_type"], entry["noise_std"]) == noise
         if config == "rfpg":
-            # Everything else is RFPG's own default (the ou variant is the tuned one), but for plain epsilon-greedy and
-            # A-target's deterministic actions on the tasks where a held random action ends the episode in a failure
-            # (docs/algorithm.md, "Survival tasks")
+            # Everything else is RFPG's own default (the ou variant is the tuned one), CartPole's included, but for plain
+            # epsilon-greedy and A-target's deterministic actions on the lander (docs/algorithm.md, "Survival tasks")
             protocol = {"n_timesteps", "policy", "policy_kwargs", "batch_size", "learning_starts", "env_kwargs"}
-            survival = {"random_action_repeat", "predict_with_target"} if env_id in suite.SURVIVAL_ENVS or lander else set()
+            survival = {"random_action_repeat", "predict_with_target"} if lander else set()
             assert set(entry) <= protocol | {"gamma"} | survival
             assert entry.get("random_action_repeat", 1) == 1
         if env_id in suite.LAKES:
