@@ -11,6 +11,8 @@ seeds, so that a floating-point trajectory of another CPU that learns a little l
 neither.
 ``test_relabelled_goals_learn_the_goal_lake`` is the goal-conditioned check: relabelled goals on the 4x4 goal lake with
 random goals, on a majority of three seeds; without relabelling (slow) the same seeds stay below the threshold.
+``test_waypoints_take_far_goals_around_a_wall`` is the waypoint check: on a lake whose far goals lie behind a wall
+of holes, the same model with waypoints reaches more of them than without, on a majority of three seeds.
 ``test_held_random_actions_find_a_goal_that_random_steps_never_reach`` is the exploration check: an open lake whose goal
 a uniformly random action at every step almost never reaches, solved by the defaults' held random actions and by no
 run without them.
@@ -166,6 +168,53 @@ def test_broken_goal_values_do_not_learn_the_goal_lake():
     # The check above can fail: with gamma = 0 the value of a goal never reaches the states a step or more away from it,
     # and seeds 0, 1 and 2 are at 3, 10 and 10 % at 6,000 steps
     assert holds_for_most(lambda seed: goal_lake_success(seed, gamma=0.0) < 0.5, GOAL_LAKE_SEEDS)
+
+
+# A 6x6 goal lake with a wall of holes across its third row, open at the right edge: a goal below the wall is reached
+# from the fixed start only by a detour to the gap, well beyond one reach of A towards the goal
+WALLED_LAKE = {
+    "desc": ["SFFFFF", "FFFFFF", "HHHHFF", "FFFFFF", "FFFFFF", "FFFFFG"],
+    "goal": "random",
+    "max_episode_steps": 100,
+}
+WALLED_LAKE_SEEDS = (0, 1, 2)
+
+
+def waypoint_gain(seed: int, n_steps: int) -> tuple[float, float]:
+    """
+    The walled lake trained from random starts with waypoints on (which leave training as it is), and the same model's
+    success from the fixed start with and without a plan, on the same goals.
+
+    :return: the success with waypoints, and without
+    """
+    env = gym.make("ContinuousFrozenLakeGoal-v0", start="random", **WALLED_LAKE)
+    model = RFPG("MultiInputPolicy", env, seed=seed, waypoints=True).learn(n_steps)
+    with_plan = success_rate(model, "ContinuousFrozenLakeGoal-v0", 50, first_seed=10_000, **WALLED_LAKE)
+    planner, model.policy.goal_planner = model.policy.goal_planner, None
+    without_plan = success_rate(model, "ContinuousFrozenLakeGoal-v0", 50, first_seed=10_000, **WALLED_LAKE)
+    model.policy.goal_planner = planner
+    return with_plan, without_plan
+
+
+def test_waypoints_take_far_goals_around_a_wall():
+    # After 10,000 steps seeds 0-4 reach 54, 94, 84, 94 and 96 % of the goals with waypoints, and 54, 46, 50, 60 and
+    # 56 % without: the goals below the wall are what A alone misses
+    def ahead(seed: int) -> bool:
+        with_plan, without_plan = waypoint_gain(seed, 10_000)
+        return with_plan >= without_plan + 0.2
+
+    assert holds_for_most(ahead, WALLED_LAKE_SEEDS)
+
+
+@pytest.mark.slow
+def test_waypoints_of_an_untrained_value_lose_to_none():
+    # The check above can fail: after 5,000 steps G's distances are not yet the lake's, and the plans lead astray.
+    # Seeds 0, 1 and 2 reach 20, 22 and 4 % with waypoints, 30, 36 and 46 % without
+    def ahead(seed: int) -> bool:
+        with_plan, without_plan = waypoint_gain(seed, 5_000)
+        return with_plan >= without_plan + 0.2
+
+    assert not holds_for_most(ahead, WALLED_LAKE_SEEDS)
 
 
 OPEN_LAKE = {"desc": OPEN_MAP, "max_episode_steps": 150}
