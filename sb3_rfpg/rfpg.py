@@ -86,17 +86,14 @@ class RFPG(OffPolicyAlgorithm):
     :param stats_window_size: Window size for the rollout logging, in episodes
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation (``RFPGPolicy``'s parameters)
-    :param verbose: Verbosity level: 0 for no output, 1 for info messages (the device, the wrappers and how the
-        networks see the observation), 2 for debug messages
+    :param verbose: Verbosity level: 0 for no output, 1 for info messages (the device, the wrappers, how the networks
+        see the observation and when A takes over from A-target), 2 for debug messages
     :param seed: Seed for the pseudo random generators
     :param device: Device (cpu, cuda, ...) on which the code should be run (auto: the GPU if possible)
     :param _init_setup_model: Whether or not to build the network at the creation of the instance
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
-        "MlpPolicy": MlpPolicy,
-        "MultiInputPolicy": MultiInputPolicy,
-    }
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MlpPolicy, "MultiInputPolicy": MultiInputPolicy}
     policy: RFPGPolicy
     actor: Actor
     actor_target: Actor
@@ -295,6 +292,8 @@ class RFPG(OffPolicyAlgorithm):
             outcome, self._target_known = stored_outcomes(infos, dones, relabels)
             self._outcome_known = self._outcome_known or outcome
             self.policy.predict_with_target = deploys_target(self.predict_with_target, self._target_known)
+            if self._target_known and self.predict_with_target is None and self.verbose >= 1:
+                print(f"RFPG: a target is stored at step {self.num_timesteps}: deterministic actions come from A now")
 
     def _sample_action(
         self,

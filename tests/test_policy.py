@@ -192,12 +192,16 @@ def test_predict_with_target(predict_with_target):
 
 
 @pytest.mark.parametrize("start", ["fixed", "random"])
-def test_predict_with_target_until_a_target_is_stored(start, tmp_path):
+def test_predict_with_target_until_a_target_is_stored(start, tmp_path, capsys):
     # The default, None: A-target acts deterministically while the only outcomes stored are failures, A once a target is
-    model = make_model(gym.make(ENV_ID, start=start), seed=0 if start == "fixed" else 1)
+    model = make_model(gym.make(ENV_ID, start=start), seed=0 if start == "fixed" else 1, verbose=1)
     assert model.predict_with_target is None and model.policy.predict_with_target
+    capsys.readouterr()
     model.learn(300)
     assert model._outcome_known
+    # With verbose=1 one line says when A takes over
+    switches = [line for line in capsys.readouterr().out.splitlines() if "deterministic actions come from A now" in line]
+    assert len(switches) == (start == "random")
     # From the fixed start these steps end in holes only; from random starts they reach the goal too
     assert model._target_known == (start == "random")
     assert model.policy.predict_with_target == (start == "fixed")
