@@ -164,7 +164,11 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
 
     def compute_state_quantities(self, achieved_goals: np.ndarray, desired_goals: np.ndarray) -> np.ndarray:
         """w of the env's ``compute_state_quantity`` for batches of goals (in the env's own units), float32."""
-        assert self.env is not None, "set_env() first: a loaded buffer has no env"
+        if self.env is None:
+            raise RuntimeError(
+                "w of a goal comes from the env's compute_reward, and this model has no env: load it with its env, "
+                "RFPG.load(path, env=env), or call model.set_env(env)"
+            )
         shape = self.layout.boxes["achieved_goal"].shape
         w = self.env.env_method(
             STATE_QUANTITY_METHOD,

@@ -99,16 +99,27 @@ class WaypointGraph:
             path.append(int(self.next_hops[path[-1], end]))
         return path
 
-    def next_waypoints(self, to_nodes: th.Tensor, from_nodes: th.Tensor, direct: th.Tensor, min_distance: float) -> Waypoints:
+    def next_waypoints(
+        self,
+        to_nodes: th.Tensor,
+        from_nodes: th.Tensor,
+        direct: th.Tensor,
+        min_distance: float,
+        reached: th.Tensor | None = None,
+    ) -> Waypoints:
         """
         For each state, the waypoint on the shortest path through the graph to its goal: the node of the path nearest
-        its end that is still within ``max_edge`` steps of the state. None where the goal is within ``min_distance``
-        steps, or where no path through the graph is shorter than the direct distance.
+        its end that is still within ``max_edge`` steps of the state, or where the state already achieves that node's
+        goal, the first node after it on the path that it does not. None where the goal is within ``min_distance``
+        steps, where no path through the graph is shorter than the direct distance, or where the state achieves the
+        goal of the path's last node.
 
         :param to_nodes: the steps from each state to each node, shape (batch, n)
         :param from_nodes: the steps from each node to each state's goal, shape (batch, n)
         :param direct: the steps from each state to its goal, shape (batch,)
         :param min_distance: the direct distance, in steps, beyond which a goal is planned for
+        :param reached: whether each state already achieves each node's achieved goal (w = 1 there), shape (batch, n);
+            None: no node is
         """
         n = len(self.distances)
         inf = th.full_like(to_nodes, math.inf)
@@ -125,6 +136,16 @@ class WaypointGraph:
         on_path = (through <= self.distances[first_nodes, last_nodes].unsqueeze(1) + 1e-4) & reachable
         nodes = th.where(on_path, to_last, inf).argmin(dim=1)
         plan = (direct > min_distance) & (path_lengths < direct)
+        if reached is not None:
+            # A waypoint that the state has reached is passed: A would stay where it is, short of the goal
+            rows = th.arange(len(nodes), device=nodes.device)
+            for _ in range(n):
+                hops = self.next_hops[nodes, last_nodes]
+                passed = reached[rows, nodes] & (nodes != last_nodes) & (hops >= 0)
+                if not passed.any():
+                    break
+                nodes = th.where(passed, hops, nodes)
+            plan &= ~reached[rows, nodes]
         return Waypoints(th.where(plan, nodes, th.full_like(nodes, -1)), th.where(plan, path_lengths, direct))
 
 
@@ -311,7 +332,11 @@ class WaypointPlanner:
         from_nodes[:, self.layout.desired] = observations[:, self.layout.desired].repeat_interleave(n, dim=0)
         steps = self.steps(th.cat([observations, towards_nodes, from_nodes]))
         direct, to_nodes, to_goal = steps[:batch], steps[batch : batch + batch * n], steps[batch + batch * n :]
-        waypoints = graph.next_waypoints(to_nodes.reshape(batch, n), to_goal.reshape(batch, n), direct, self.min_distance)
+        # Whether each state achieves each node's goal already (no node is without the env's w)
+        reached = None if self.state_quantities is None else (self.state_quantities(towards_nodes) > 0).reshape(batch, n)
+        waypoints = graph.next_waypoints(
+            to_nodes.reshape(batch, n), to_goal.reshape(batch, n), direct, self.min_distance, reached
+        )
         planned = waypoints.nodes >= 0
         retargeted = observations.clone()
         retargeted[planned, self.layout.desired] = goals[waypoints.nodes[planned]]

@@ -197,7 +197,7 @@ def waypoint_gain(seed: int, n_steps: int) -> tuple[float, float]:
 
 
 def test_waypoints_take_far_goals_around_a_wall():
-    # After 10,000 steps seeds 0-4 reach 54, 94, 84, 94 and 96 % of the goals with waypoints, and 54, 46, 50, 60 and
+    # After 10,000 steps seeds 0-4 reach 98, 84, 84, 100 and 100 % of the goals with waypoints, and 54, 46, 50, 60 and
     # 56 % without: the goals below the wall are what A alone misses
     def ahead(seed: int) -> bool:
         with_plan, without_plan = waypoint_gain(seed, 10_000)
@@ -207,9 +207,9 @@ def test_waypoints_take_far_goals_around_a_wall():
 
 
 @pytest.mark.slow
-def test_waypoints_of_an_untrained_value_lose_to_none():
-    # The check above can fail: after 5,000 steps G's distances are not yet the lake's, and the plans lead astray.
-    # Seeds 0, 1 and 2 reach 20, 22 and 4 % with waypoints, 30, 36 and 46 % without
+def test_waypoints_of_a_young_value_are_not_ahead():
+    # The check above can fail: after 5,000 steps G's distances are not yet the lake's, and the plans gain nothing.
+    # Seeds 0, 1 and 2 reach 30, 34 and 42 % with waypoints, 30, 36 and 46 % without
     def ahead(seed: int) -> bool:
         with_plan, without_plan = waypoint_gain(seed, 5_000)
         return with_plan >= without_plan + 0.2

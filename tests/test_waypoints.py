@@ -78,6 +78,24 @@ def test_next_waypoint():
     assert graph.next_waypoints(to_nodes, from_nodes, th.tensor([20.0, 4.0]), min_distance=30.0).nodes.tolist() == [-1, -1]
 
 
+def test_a_reached_waypoint_is_passed():
+    graph = line_graph()
+    # The far goal of test_next_waypoint, whose waypoint is node 1 (node 2 is out of reach), on the path 1, 2, 3
+    to_nodes = th.tensor([[2.0, 3.0, 8.0, 13.0, 9.0]])
+    from_nodes = th.tensor([[16.0, 11.0, 7.0, 1.0, 12.0]])
+
+    def waypoint(*reached_nodes: int) -> int:
+        reached = th.zeros((1, 5), dtype=th.bool)
+        reached[0, list(reached_nodes)] = True
+        return int(graph.next_waypoints(to_nodes, from_nodes, th.tensor([INF]), 6.0, reached).nodes)
+
+    # Where the state achieves node 1's goal already (as in node 1's cell of a lake), the plan heads for node 2 beyond
+    # it, and further on past every node reached; with the path's last node reached, for the goal itself
+    assert waypoint() == 1 and waypoint(0) == 1
+    assert waypoint(1) == 2 and waypoint(1, 2) == 3
+    assert waypoint(1, 2, 3) == -1
+
+
 def test_no_waypoint_where_the_graph_is_no_shorter():
     graph = line_graph()
     to_nodes = th.tensor([[2.0, 3.0, 8.0, 13.0, 9.0]])
@@ -235,9 +253,12 @@ def test_waypoint_nodes_save_and_load_and_the_graph_is_built_again(tmp_path):
     actions = model.predict(observations, deterministic=True)[0]
     edges = model.planner.graph.edges
     model.save(tmp_path / "model")
-    loaded = RFPG.load(tmp_path / "model")
+    # A plan reads w of the nodes' goals from the env: a model loaded without one says so
+    with pytest.raises(RuntimeError, match="load it with its env"):
+        RFPG.load(tmp_path / "model").predict(observations, deterministic=True)
+    loaded = RFPG.load(tmp_path / "model", env=goal_lake(max_episode_steps=50))
     assert th.equal(loaded.planner.nodes, model.planner.nodes) and loaded.planner.graph is None
-    # The thresholds come from the saved model, not from an env (there is none here)
+    # The thresholds come from the saved model, not from the env (whose time limit is 50)
     assert loaded.planner.min_distance == model.planner.min_distance == 10.0
     np.testing.assert_array_equal(loaded.predict(observations, deterministic=True)[0], actions)
     # Built again from the loaded G, not unpickled
