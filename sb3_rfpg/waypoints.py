@@ -174,7 +174,8 @@ class WaypointPlanner:
 
     :param imagination: the rollouts of a goal-conditioned policy (whose ``goal_layout`` says where the goals lie in a
         flat observation): G-target's values under its discount are the distances, and an edge whose rollout through P
-        meets w = -1 under its ``state_quantities`` is removed (``crossings``; no edge is checked without them)
+        meets w = -1 under its ``state_quantities`` is removed (``crossings``), and a waypoint whose goal a state
+        achieves under them is passed (``WaypointGraph.next_waypoints``); without them neither is checked
     :param nodes: the nodes to start from (a saved model's), flat states of shape (n, obs_dim); None: none yet
     :param episode_steps: the time limit of the env's episodes (``sb3_rfpg.episodes.time_limit``; None:
         ``DEFAULT_TIME_LIMIT``), of which the thresholds below are shares
