@@ -216,6 +216,8 @@ class WaypointPlanner:
         self._training_graph: WaypointGraph | None = None
         self._training_graph_age = 0
         self._n_updates = 0
+        # The steps from every node to the goals of the last plan, which stay the same through an episode, until G changes
+        self._goal_steps: tuple[th.Tensor, th.Tensor] | None = None
 
     def steps(self, observations: th.Tensor) -> th.Tensor:
         """The steps from each flat observation to its desired goal that G-target reads, shape (batch,)."""
@@ -229,6 +231,7 @@ class WaypointPlanner:
         self.nodes = states[farthest_points(achieved, self.n_nodes)].clone()
         self._saved_nodes = self.nodes.cpu().numpy()
         self.graph = self._training_graph = None
+        self._goal_steps = None
 
     def update(self, replay_buffer: StateQuantityReplayBuffer, env: VecNormalize | None = None) -> np.ndarray:
         """
@@ -239,6 +242,7 @@ class WaypointPlanner:
         :return: the nodes, shape (n_nodes, obs_dim), to save with the model
         """
         self.graph = None
+        self._goal_steps = None
         self._training_graph_age += 1
         if self.nodes is None or self._n_updates % WAYPOINT_NODES_EVERY == 0:
             self.set_nodes(self.recent_states(replay_buffer, env))
@@ -315,6 +319,21 @@ class WaypointPlanner:
             self._training_graph, self._training_graph_age = self.current_graph(), 0
         return self._training_graph
 
+    def goal_steps(self, desired_goals: th.Tensor) -> th.Tensor:
+        """
+        The steps from every node's state to each of the desired goals (shape (batch, goal_dim)), flat, row b * n + i.
+        Kept until the goals or G change: an episode's decisions share them.
+        """
+        if self._goal_steps is not None and th.equal(self._goal_steps[0], desired_goals):
+            return self._goal_steps[1]
+        assert self.nodes is not None
+        n = len(self.nodes)
+        from_nodes = self.nodes.repeat(len(desired_goals), 1)
+        from_nodes[:, self.layout.desired] = desired_goals.repeat_interleave(n, dim=0)
+        steps = self.steps(from_nodes)
+        self._goal_steps = (desired_goals.clone(), steps)
+        return steps
+
     def retarget(self, observations: th.Tensor, deterministic: bool = True) -> th.Tensor:
         """
         The flat ``observations`` (shape (batch, obs_dim)) with each far goal replaced by its next waypoint's achieved
@@ -329,10 +348,9 @@ class WaypointPlanner:
         # Each state towards every node's achieved goal, and every node's state towards each state's goal
         towards_nodes = observations.repeat_interleave(n, dim=0)
         towards_nodes[:, self.layout.desired] = goals.repeat(batch, 1)
-        from_nodes = self.nodes.repeat(batch, 1)
-        from_nodes[:, self.layout.desired] = observations[:, self.layout.desired].repeat_interleave(n, dim=0)
-        steps = self.steps(th.cat([observations, towards_nodes, from_nodes]))
-        direct, to_nodes, to_goal = steps[:batch], steps[batch : batch + batch * n], steps[batch + batch * n :]
+        steps = self.steps(th.cat([observations, towards_nodes]))
+        direct, to_nodes = steps[:batch], steps[batch:]
+        to_goal = self.goal_steps(observations[:, self.layout.desired])
         # Whether each state achieves each node's goal already (no node is without the env's w)
         reached = None if self.state_quantities is None else (self.state_quantities(towards_nodes) > 0).reshape(batch, n)
         waypoints = graph.next_waypoints(

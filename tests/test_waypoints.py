@@ -127,23 +127,35 @@ def test_waypoints_need_a_goal_task():
         RFPG("MlpPolicy", ENV_ID, waypoints=True)
 
 
-def test_far_goals_are_retargeted_to_a_waypoint():
-    model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True)
+def line_planner(read_rows: list[int] | None = None, learn_steps: int = 0):
+    """
+    A planner over nodes one unit apart on a line, x = 0 ... 10, with a hand-set G: 10 steps per unit of distance up to
+    6 units, unknown (200 steps) beyond; ``read_rows`` collects how many rows each call of G reads. ``learn_steps``:
+    the model's training before, of which only the planner's count of updates is left.
+    """
+    model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True, **TINY)
+    model.learn(learn_steps)
     planner = model.planner
     layout = model.policy.goal_layout
     # The thresholds of a 600-step episode: goals beyond 60 steps are planned for, through edges of up to 40
     planner.min_distance, planner.max_edge = 60.0, 40.0
 
-    # A hand-set G: 10 steps per unit of distance up to 6 units, unknown (200 steps) beyond
     def steps(observations):
+        if read_rows is not None:
+            read_rows.append(len(observations))
         distance = (observations[:, layout.achieved] - observations[:, layout.desired]).norm(dim=1)
         return th.where(distance <= 6.0, 10 * distance, th.full_like(distance, 200.0))
 
     planner.steps = steps
-    # Nodes one unit apart on a line, x = 0 ... 10 (an observation [x, 0], achieved goal [x, 0], any desired goal)
+    # An observation [x, 0], achieved goal [x, 0], any desired goal
     line = th.arange(11.0)
     planner.set_nodes(th.stack([line, 0 * line, line, 0 * line, 0 * line, 0 * line], dim=1))
     assert len(planner.nodes) == 11
+    return model, planner, layout
+
+
+def test_far_goals_are_retargeted_to_a_waypoint():
+    _, planner, layout = line_planner()
     # From x = 0: a goal at x = 10 is too far for G (200 steps) and 100 steps through the graph; one at x = 3 is near
     observations = th.tensor([[0.0, 0.0, 0.0, 0.0, 10.0, 0.0], [0.0, 0.0, 0.0, 0.0, 3.0, 0.0]])
     retargeted = planner.retarget(observations)
@@ -154,6 +166,32 @@ def test_far_goals_are_retargeted_to_a_waypoint():
     assert th.equal(planner.retarget(observations, deterministic=False), observations)
     planner.in_training = True
     assert th.equal(planner.retarget(observations, deterministic=False), retargeted)
+
+
+def test_the_distances_to_an_episode_goal_are_read_once():
+    read_rows = []
+    # After the first updates, so that the next one keeps the nodes
+    model, planner, layout = line_planner(read_rows, learn_steps=200)
+    observations = th.tensor([[0.0, 0.0, 0.0, 0.0, 10.0, 0.0]])
+    planner.retarget(observations)
+    # The state, the state towards each of the 11 nodes, each node towards the goal; the graph's 121 pairs
+    assert sorted(read_rows) == [11, 12, 121]
+    # Later in the episode: the same goal from another state, and the same plan as from scratch
+    read_rows.clear()
+    moved = observations.clone()
+    moved[0, :4] = th.tensor([1.0, 0.0, 1.0, 0.0])
+    retargeted = planner.retarget(moved)
+    assert read_rows == [12]
+    # A new goal, and G changed, read the nodes' distances again
+    read_rows.clear()
+    other_goal = moved.clone()
+    other_goal[0, layout.desired] = th.tensor([9.0, 0.0])
+    planner.retarget(other_goal)
+    assert read_rows == [12, 11]
+    read_rows.clear()
+    planner.update(model.replay_buffer)
+    assert th.equal(planner.retarget(moved), retargeted)
+    assert sorted(read_rows) == [11, 12, 121]
 
 
 def test_the_training_graph_is_built_again_every_so_often():
