@@ -6,8 +6,11 @@ the goal suites' ``rfpg_goals_learned_w`` arm) and ``benchmarks/studies/ablation
 
 from typing import Any
 
+import numpy as np
+
 from sb3_rfpg import RFPG
-from sb3_rfpg.episodes import LONGEST_HOLD, longest_hold_for, time_limit
+from sb3_rfpg.episodes import GAMMA_RANGE, LONGEST_HOLD, longest_hold_for, time_limit
+from sb3_rfpg.features import is_goal_space
 
 # RFPG's fixed readings (its class attributes) and what they are in RFPG
 READINGS = {
@@ -20,6 +23,19 @@ READINGS = {
 }
 # The paper's own readings: no outcome bound, P's mean next state, epsilon-greedy from the first step
 PAPER_READINGS = {"outcome_bound": False, "residual_noise": False, "explore_until_outcome": False}
+
+
+def goal_discount_for(limit: int | None) -> float:
+    """
+    gamma for a goal-conditioned task whose episodes last at most ``limit`` steps: a goal d steps away is worth
+    gamma^d, and a step towards it gains (1 - gamma) gamma^d, most at gamma = d / (d + 1). With d a tenth of the time
+    limit (the longest hold of a random action there, and the distance beyond which a plan takes over), within
+    ``GAMMA_RANGE``: 0.95 up to 190 steps, 0.952 at 200, 0.968 at 300, 0.984 at 600.
+    """
+    if limit is None:
+        return GAMMA_RANGE[1]
+    distance = longest_hold_for(limit, goal_task=True)
+    return float(np.clip(distance / (distance + 1), *GAMMA_RANGE))
 
 
 def split_readings(kwargs: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -40,6 +56,8 @@ class AblatedRFPG(RFPG):
         holds them on a goal-conditioned one (``sb3_rfpg.episodes.longest_hold_for``)
     :param gamma_from_time_limit: random actions held for up to 100 steps on every task, gamma from the time limit as
         by default: the holds that RFPG had before it derived them for goal-conditioned tasks
+    :param goal_discount: on a goal-conditioned task with ``gamma=None``, gamma from a tenth of the time limit
+        (``goal_discount_for``) instead of the whole of it
     :param kwargs: ``RFPG``'s keyword arguments and any of ``READINGS``
     """
 
@@ -49,6 +67,7 @@ class AblatedRFPG(RFPG):
         waypoints_in_training: bool = False,
         time_limit_rules: bool = False,
         gamma_from_time_limit: bool = False,
+        goal_discount: bool = False,
         **kwargs: Any,
     ):
         kwargs, readings = split_readings(kwargs)
@@ -57,11 +76,16 @@ class AblatedRFPG(RFPG):
         self.waypoints_in_training = waypoints_in_training
         self.time_limit_rules = time_limit_rules
         self.gamma_from_time_limit = gamma_from_time_limit
+        self.goal_discount = goal_discount and kwargs.get("gamma") is None
         if gamma_from_time_limit:
             kwargs.setdefault("random_action_repeat", LONGEST_HOLD)
         super().__init__(*args, **kwargs)
 
     def _setup_model(self) -> None:
+        if self.goal_discount and is_goal_space(self.observation_space):
+            self.gamma = goal_discount_for(time_limit(self.env))
+            if self.verbose >= 1:
+                print(f"RFPG: gamma {self.gamma:.3f} from a tenth of the time limit")
         if self.time_limit_rules:
             self.random_action_repeat = longest_hold_for(time_limit(self.env), goal_task=True)
             if self.verbose >= 1:

@@ -174,6 +174,17 @@ ALGORITHMS = {
         "rfpg_defaults",
         {"waypoints": "True", "waypoints_in_training": "True"},
     ),
+    # The defaults with gamma from a tenth of the time limit on a goal task (benchmarks.readings.goal_discount_for), without
+    # waypoints and with them in training too
+    "rfpg_goal_discount": Algorithm(
+        "RFPG (defaults, gamma from a tenth of the time limit)", "rfpg_ablation", "rfpg_defaults", {"goal_discount": "True"}
+    ),
+    "rfpg_goal_discount_waypoints_training": Algorithm(
+        "RFPG (defaults, gamma from a tenth of the time limit, waypoints in training too)",
+        "rfpg_ablation",
+        "rfpg_defaults",
+        {"goal_discount": "True", "waypoints": "True", "waypoints_in_training": "True"},
+    ),
     # The defaults with random actions held for a tenth of the env's time limit on every task, as on goal tasks
     # (benchmarks.readings.AblatedRFPG)
     "rfpg_time_limit_rules": Algorithm(
@@ -437,10 +448,18 @@ SUITES = {
         eval_episodes=30,
     ),
     "time_limit_rules_lakes": both_lakes_suite(("rfpg_time_limit_rules_lakes", "rfpg_gamma_from_time_limit_lakes")),
-    # Far goals: RFPG's defaults with and without waypoints, at evaluation only and in training too, against SAC and
-    # TQC + HER (the goal suites' runs, shared)
+    # Far goals: RFPG's defaults with and without waypoints, at evaluation only and in training too, and with gamma from
+    # a tenth of the time limit, against SAC and TQC + HER (the goal suites' runs, shared)
     "mazes": Suite(
-        ("rfpg_defaults", "rfpg_waypoints", "rfpg_waypoints_training", "sac_her_goals", "tqc_her_goals"),
+        (
+            "rfpg_defaults",
+            "rfpg_waypoints",
+            "rfpg_waypoints_training",
+            "rfpg_goal_discount",
+            "rfpg_goal_discount_waypoints_training",
+            "sac_her_goals",
+            "tqc_her_goals",
+        ),
         (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8),
         (0, 1, 2, 3, 4),
         {env_id: GOAL_TASK_STEPS[env_id] for env_id in (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8)},
