@@ -335,10 +335,10 @@ GOAL_DEFAULTS_PIECES = {
 
 def goal_defaults_suite(env_id: str) -> Suite:
     """
-    RFPG's defaults, with and without waypoints, beside the tuned RFPG and SAC and TQC + HER on a goal task, the goals
-    suite's protocol.
+    RFPG's defaults, with and without waypoints and with gamma from a tenth of the time limit, beside the tuned RFPG and
+    SAC and TQC + HER on a goal task, the goals suite's protocol.
     """
-    algorithms = ("rfpg_defaults", "rfpg_waypoints", "rfpg_goals", "sac_her_goals", "tqc_her_goals")
+    algorithms = ("rfpg_defaults", "rfpg_waypoints", "rfpg_goal_discount", "rfpg_goals", "sac_her_goals", "tqc_her_goals")
     return Suite(algorithms, (env_id,), (0, 1, 2, 3, 4), {env_id: GOAL_TASK_STEPS[env_id]}, n_evaluations=10, eval_episodes=30)
 
 
