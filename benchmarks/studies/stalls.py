@@ -82,7 +82,8 @@ def main() -> None:
         if result["w"] == 1:
             continue
         positions = result["positions"]
-        moved = np.abs(positions[-STILL_STEPS:] - positions[-STILL_STEPS]).max()
+        last = positions[-STILL_STEPS:]
+        moved = np.abs(last - last[0]).max()
         end = {-1: "a failure", 0: "the time limit"}[result["w"]]
         print(
             f"episode {index}: {end} after {len(positions)} steps, goal {result['goal']}, ball at "

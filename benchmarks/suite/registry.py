@@ -185,6 +185,13 @@ ALGORITHMS = {
         "rfpg_defaults",
         {"goal_discount": "True", "waypoints": "True", "waypoints_in_training": "True"},
     ),
+    # ... with the deterministic actions from A-target, the Polyak average of A: the same training, evaluated with it
+    "rfpg_goal_discount_waypoints_training_target": Algorithm(
+        "RFPG (defaults, gamma from a tenth of the time limit, waypoints in training too, A-target deployed)",
+        "rfpg_ablation",
+        "rfpg_defaults",
+        {"goal_discount": "True", "waypoints": "True", "waypoints_in_training": "True", "predict_with_target": "True"},
+    ),
     # The defaults with random actions held for a tenth of the env's time limit on every task, as on goal tasks
     # (benchmarks.readings.AblatedRFPG)
     "rfpg_time_limit_rules": Algorithm(
@@ -457,6 +464,7 @@ SUITES = {
             "rfpg_waypoints_training",
             "rfpg_goal_discount",
             "rfpg_goal_discount_waypoints_training",
+            "rfpg_goal_discount_waypoints_training_target",
             "sac_her_goals",
             "tqc_her_goals",
         ),
