@@ -12,7 +12,7 @@ import torch as th
 
 from benchmarks import speed, suite
 from benchmarks.goal_envs import IsSuccessInfoWrapper
-from benchmarks.studies import planner
+from benchmarks.studies import planner, stalls
 from benchmarks.suite.plots import plot_training_success
 from benchmarks.suite.results import MEASURES
 from sb3_rfpg import RFPG
@@ -489,3 +489,19 @@ def test_model_error_pieces():
     assert not in_flight(touching, next_observations)[0]
     predictor = train_predictor(True, (observations, actions, next_observations), n_steps=2, batch_size=8)
     assert predictor.delta_scale is not None and not th.equal(predictor.delta_scale, th.ones(8))
+
+
+def test_the_stalls_study_describes_each_miss(tmp_path, monkeypatch, capsys):
+    env = gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="fixed")
+    RFPG("MultiInputPolicy", env, waypoints=True, learning_starts=150, policy_kwargs={"net_arch": [16]}).learn(200).save(
+        tmp_path / "model"
+    )
+    monkeypatch.setattr("sys.argv", ["stalls", str(tmp_path / "model.zip"), "3", "ContinuousFrozenLakeGoal-v0"])
+    stalls.main()
+    lines = capsys.readouterr().out.splitlines()
+    share = float(lines[0].split(": ")[-1].split("%")[0])
+    # One line per miss, and where the first miss is at rest, G(P(s, a)) at its last state
+    misses = [line for line in lines if line.startswith("episode ")]
+    assert len(misses) == round(3 * (1 - share / 100)) and all("steps, goal" in line for line in misses)
+    assert stalls.cell_distance(np.array([0.5, 1.9]), np.array([0.5, 2.5])) == pytest.approx(0.1)
+    assert stalls.cell_distance(np.array([0.5, 2.2]), np.array([0.5, 2.5])) == 0.0

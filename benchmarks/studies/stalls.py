@@ -5,8 +5,9 @@ stopped and how far it moved over the last 30 steps. At the first miss that ends
 actions towards the goal that A was given there (the waypoint, if any), against G(P(s, A(s))). Prints its results::
 
     python -m benchmarks.studies.stalls MODEL.zip [N_EPISODES] [ENV_ID]
-    python -m benchmarks.studies.stalls benchmarks/results/mazes/runs/rfpg_waypoints_training/RandomGoalLake8x8/seed_0/rfpg_ablation/ContinuousFrozenLakeGoal8x8-v0_1/ContinuousFrozenLakeGoal8x8-v0.zip 40
+    python -m benchmarks.studies.stalls model.zip 40
 
+MODEL.zip is a model the zoo saved, such as a suite run's final one (``runs/<algo>/<task>/seed_<n>/.../<env id>.zip``).
 The episodes use env seeds 1,000 on.
 """
 
