@@ -491,6 +491,10 @@ def test_model_error_pieces():
     assert predictor.delta_scale is not None and not th.equal(predictor.delta_scale, th.ones(8))
 
 
+def model_deploys_target(folder) -> bool:
+    return bool(RFPG.load(folder / "model.zip").policy.predict_with_target)
+
+
 def test_the_stalls_study_describes_each_miss(tmp_path, monkeypatch, capsys):
     env = gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="fixed")
     RFPG("MultiInputPolicy", env, waypoints=True, learning_starts=150, policy_kwargs={"net_arch": [16]}).learn(200).save(
@@ -499,7 +503,9 @@ def test_the_stalls_study_describes_each_miss(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr("sys.argv", ["stalls", str(tmp_path / "model.zip"), "3", "ContinuousFrozenLakeGoal-v0"])
     stalls.main()
     lines = capsys.readouterr().out.splitlines()
-    share = float(lines[0].split(": ")[-1].split("%")[0])
+    # The share of A's episodes at their goal and of A-target's, then the misses of the model's own deterministic actions
+    assert ", A: " in lines[0] and ", A-target: " in lines[1]
+    share = float(lines[1 if model_deploys_target(tmp_path) else 0].split(": ")[-1].split("%")[0])
     # One line per miss, and where the first miss is at rest, G(P(s, a)) at its last state
     misses = [line for line in lines if line.startswith("episode ")]
     assert len(misses) == round(3 * (1 - share / 100)) and all("steps, goal" in line for line in misses)

@@ -1,7 +1,8 @@
 """
 Where a goal-conditioned RFPG model of the goal lake misses: the episodes of its deterministic policy (with its own
-waypoints, if it plans) from the fixed start towards random goals, and for each miss how it ended, where the ball
-stopped and how far it moved over the last 30 steps. At the first miss that ends at rest, G(P(s, a)) over a grid of
+waypoints, if it plans) from the fixed start towards random goals, with A and with A-target deployed, and for each miss
+of the model's own deterministic actions how it ended, where the ball stopped and how far it moved over the last 30
+steps. At the first miss that ends at rest, G(P(s, a)) over a grid of
 actions towards the goal that A was given there (the waypoint, if any), against G(P(s, A(s))). Prints its results::
 
     python -m benchmarks.studies.stalls MODEL.zip [N_EPISODES] [ENV_ID]
@@ -76,8 +77,18 @@ def main() -> None:
     env_id = sys.argv[3] if len(sys.argv) > 3 else "ContinuousFrozenLakeGoal8x8-v0"
     env = DummyVecEnv([lambda: gym.make(env_id, goal="random", start="fixed")])
     model = RFPG.load(path, env=env, device="cpu")
-    episodes = [episode(model, env, 1_000 + index) for index in range(n_episodes)]
-    print(f"{path}: {np.mean([e['w'] == 1 for e in episodes]):.1%} of {n_episodes} episodes at their goal")
+    # The same episodes with A and with A-target, the Polyak average of A, deployed; the misses are those of the
+    # model's own deterministic actions
+    deployed = model.policy.predict_with_target
+    own = bool(deployed)
+    for predict_with_target in (False, True):
+        model.policy.predict_with_target = predict_with_target
+        results = [episode(model, env, 1_000 + index) for index in range(n_episodes)]
+        share = np.mean([result["w"] == 1 for result in results])
+        print(f"{path}, {'A-target' if predict_with_target else 'A'}: {share:.1%} of {n_episodes} episodes at their goal")
+        if predict_with_target == own:
+            episodes = results
+    model.policy.predict_with_target = deployed
     gridded = False
     for index, result in enumerate(episodes):
         if result["w"] == 1:
