@@ -2,8 +2,8 @@
 Where a goal-conditioned RFPG model of the goal lake misses: the episodes of its deterministic policy (with its own
 waypoints, if it plans) from the fixed start towards random goals, with A and with A-target deployed, and for each miss
 of the model's own deterministic actions how it ended, where the ball stopped and how far it moved over the last 30
-steps. At the first miss that ends at rest, G(P(s, a)) over a grid of
-actions towards the goal that A was given there (the waypoint, if any), against G(P(s, A(s))). Prints its results::
+steps. At the first miss that ends at rest, G(P(s, a)) over a grid of actions towards the goal that A was given there
+(the waypoint, if any), against G(P(s, A(s))). Prints its results::
 
     python -m benchmarks.studies.stalls MODEL.zip [N_EPISODES] [ENV_ID]
     python -m benchmarks.studies.stalls model.zip 40
@@ -80,22 +80,21 @@ def main() -> None:
     # The same episodes with A and with A-target, the Polyak average of A, deployed; the misses are those of the
     # model's own deterministic actions
     deployed = model.policy.predict_with_target
-    own = bool(deployed)
+    by_actor = {}
     for predict_with_target in (False, True):
         model.policy.predict_with_target = predict_with_target
-        results = [episode(model, env, 1_000 + index) for index in range(n_episodes)]
-        share = np.mean([result["w"] == 1 for result in results])
+        by_actor[predict_with_target] = [episode(model, env, 1_000 + index) for index in range(n_episodes)]
+        share = np.mean([result["w"] == 1 for result in by_actor[predict_with_target]])
         print(f"{path}, {'A-target' if predict_with_target else 'A'}: {share:.1%} of {n_episodes} episodes at their goal")
-        if predict_with_target == own:
-            episodes = results
     model.policy.predict_with_target = deployed
+    episodes = by_actor[bool(deployed)]
     gridded = False
     for index, result in enumerate(episodes):
         if result["w"] == 1:
             continue
         positions = result["positions"]
-        last = positions[-STILL_STEPS:]
-        moved = np.abs(last - last[0]).max()
+        tail = positions[-STILL_STEPS:]
+        moved = np.abs(tail - tail[0]).max()
         end = {-1: "a failure", 0: "the time limit"}[result["w"]]
         print(
             f"episode {index}: {end} after {len(positions)} steps, goal {result['goal']}, ball at "
