@@ -6,10 +6,8 @@ the goal suites' ``rfpg_goals_learned_w`` arm) and ``benchmarks/studies/ablation
 
 from typing import Any
 
-import numpy as np
-
 from sb3_rfpg import RFPG
-from sb3_rfpg.episodes import GAMMA_RANGE, LONGEST_HOLD, longest_hold_for, time_limit
+from sb3_rfpg.episodes import LONGEST_HOLD, discount_for, longest_hold_for, time_limit
 from sb3_rfpg.features import is_goal_space
 
 # RFPG's fixed readings (its class attributes) and what they are in RFPG
@@ -25,19 +23,6 @@ READINGS = {
 PAPER_READINGS = {"outcome_bound": False, "residual_noise": False, "explore_until_outcome": False}
 
 
-def goal_discount_for(limit: int | None) -> float:
-    """
-    gamma for a goal-conditioned task whose episodes last at most ``limit`` steps: a goal d steps away is worth
-    gamma^d, and a step towards it gains (1 - gamma) gamma^d, most at gamma = d / (d + 1). With d a tenth of the time
-    limit (the longest hold of a random action there, and the distance beyond which a plan takes over), within
-    ``GAMMA_RANGE``: 0.95 up to 190 steps, 0.952 at 200, 0.968 at 300, 0.984 at 600.
-    """
-    if limit is None:
-        return GAMMA_RANGE[1]
-    distance = longest_hold_for(limit, goal_task=True)
-    return float(np.clip(distance / (distance + 1), *GAMMA_RANGE))
-
-
 def split_readings(kwargs: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """RFPG's keyword arguments and the readings among ``kwargs``, apart."""
     readings = {key: value for key, value in kwargs.items() if key in READINGS}
@@ -50,24 +35,24 @@ class AblatedRFPG(RFPG):
     the model is built (and saved with it).
 
     :param args: ``RFPG``'s positional arguments
-    :param waypoints_in_training: with ``waypoints=True``, the actions of training head for the waypoints too
-        (``WaypointPlanner``'s ``in_training``), not only the deterministic ones
+    :param waypoints_in_training: with waypoints (by default on a goal-conditioned task), the actions of training head
+        for the waypoints too (``WaypointPlanner``'s ``in_training``), as in RFPG; False: only the deterministic ones
     :param time_limit_rules: random actions held for at most a tenth of the env's time limit on every task, as RFPG
         holds them on a goal-conditioned one (``sb3_rfpg.episodes.longest_hold_for``)
     :param gamma_from_time_limit: random actions held for up to 100 steps on every task, gamma from the time limit as
         by default: the holds that RFPG had before it derived them for goal-conditioned tasks
-    :param goal_discount: on a goal-conditioned task with ``gamma=None``, gamma from a tenth of the time limit
-        (``goal_discount_for``) instead of the whole of it
+    :param episode_discount: on a goal-conditioned task with ``gamma=None``, gamma from the whole time limit
+        (``sb3_rfpg.episodes.discount_for``, as on the other tasks) instead of a tenth of it
     :param kwargs: ``RFPG``'s keyword arguments and any of ``READINGS``
     """
 
     def __init__(
         self,
         *args: Any,
-        waypoints_in_training: bool = False,
+        waypoints_in_training: bool = True,
         time_limit_rules: bool = False,
         gamma_from_time_limit: bool = False,
-        goal_discount: bool = False,
+        episode_discount: bool = False,
         **kwargs: Any,
     ):
         kwargs, readings = split_readings(kwargs)
@@ -76,16 +61,16 @@ class AblatedRFPG(RFPG):
         self.waypoints_in_training = waypoints_in_training
         self.time_limit_rules = time_limit_rules
         self.gamma_from_time_limit = gamma_from_time_limit
-        self.goal_discount = goal_discount and kwargs.get("gamma") is None
+        self.episode_discount = episode_discount and kwargs.get("gamma") is None
         if gamma_from_time_limit:
             kwargs.setdefault("random_action_repeat", LONGEST_HOLD)
         super().__init__(*args, **kwargs)
 
     def _setup_model(self) -> None:
-        if self.goal_discount and is_goal_space(self.observation_space):
-            self.gamma = goal_discount_for(time_limit(self.env))
+        if self.episode_discount and is_goal_space(self.observation_space):
+            self.gamma = discount_for(time_limit(self.env))
             if self.verbose >= 1:
-                print(f"RFPG: gamma {self.gamma:.3f} from a tenth of the time limit")
+                print(f"RFPG: gamma {self.gamma:.3f} from the whole time limit")
         if self.time_limit_rules:
             self.random_action_repeat = longest_hold_for(time_limit(self.env), goal_task=True)
             if self.verbose >= 1:

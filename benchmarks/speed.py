@@ -58,14 +58,12 @@ GOAL_ENV = {"goal_env": True}
 # Each entry: the algorithm and its keyword arguments on top of the shared ones
 ALGOS: dict[str, tuple[type[OffPolicyAlgorithm], dict]] = {
     "RFPG": (RFPG, {}),
+    # Actions towards far goals head for a waypoint of a graph over stored states (sb3_rfpg.waypoints), in training on a
+    # graph built again every 1,000 env steps
     "RFPG (relabelled goals)": (RFPG, GOAL_ENV),
-    # Deterministic actions towards far goals head for a waypoint of a graph over stored states (sb3_rfpg.waypoints)
-    "RFPG (relabelled goals, waypoints)": (RFPG, {**GOAL_ENV, "waypoints": True}),
-    # ... and the actions of training too, on a graph built again every 1,000 env steps
-    "RFPG (relabelled goals, waypoints in training)": (
-        AblatedRFPG,
-        {**GOAL_ENV, "waypoints": True, "waypoints_in_training": True},
-    ),
+    # ... at evaluation only, and without waypoints
+    "RFPG (relabelled goals, waypoints at evaluation only)": (AblatedRFPG, {**GOAL_ENV, "waypoints_in_training": False}),
+    "RFPG (relabelled goals, no waypoints)": (RFPG, {**GOAL_ENV, "waypoints": False}),
     # FetchReach's config (rfpg.yml's goals variant): a gradient step per env step, the one-step value target, the normalised
     # observation without Fourier features
     "RFPG (relabelled goals, FetchReach's settings)": (

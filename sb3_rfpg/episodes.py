@@ -5,6 +5,9 @@ The settings that RFPG derives from the length of the env's episodes, where the 
 - ``gamma = 1 - 2 / T`` within [0.95, 0.99], for a time limit of T steps: a target at the time limit's distance keeps
   e^-2 of its value. Below 200 steps it is less than 0.99, so that a target a few steps away stands out from one at
   the far end of the episode.
+- on a goal-conditioned task, ``gamma = d / (d + 1)`` within the same range, with ``d = T / 10``: a goal d steps away
+  is worth gamma^d, and a step towards it gains (1 - gamma) gamma^d, most at this gamma. Beyond d steps a waypoint
+  takes over (``sb3_rfpg.waypoints``), so d is the farthest that G has to tell steps apart.
 - random actions held for at most ``T / 10`` steps on a goal-conditioned task, whose relabelled goals make a target of
   wherever the held actions lead; up to 100 steps elsewhere, where a long hold is what finds a rare target.
 
@@ -47,6 +50,18 @@ def discount_for(limit: int | None) -> float:
     return float(np.clip(1.0 - 2.0 / limit, *GAMMA_RANGE))
 
 
+def goal_discount_for(limit: int | None) -> float:
+    """
+    gamma for a goal-conditioned task whose episodes last at most ``limit`` steps: ``d / (d + 1)`` for the longest
+    hold d (a tenth of the time limit), within ``GAMMA_RANGE``: 0.95 up to 190 steps, 0.952 at 200, 0.968 at 300,
+    0.984 at 600 (its top without a time limit).
+    """
+    if limit is None:
+        return GAMMA_RANGE[1]
+    distance = longest_hold_for(limit, goal_task=True)
+    return float(np.clip(distance / (distance + 1), *GAMMA_RANGE))
+
+
 def longest_hold_for(limit: int | None, goal_task: bool) -> int:
     """
     The longest hold of a random action: a tenth of the time limit on a goal-conditioned task (within [1, 100] steps),
@@ -70,13 +85,13 @@ def settings_from_time_limit(
 ) -> EpisodeSettings:
     """
     The caller's ``gamma`` and ``random_action_repeat``, each derived from ``env``'s time limit where it is None (and
-    the holds from whether its observations are a ``GoalEnv``'s); with ``verbose >= 1`` a line says what was derived.
+    both from whether its observations are a ``GoalEnv``'s); with ``verbose >= 1`` a line says what was derived.
     """
     limit = time_limit(env)
     goal_task = env is not None and is_goal_space(env.observation_space)
     picked = []
     if gamma is None:
-        gamma = discount_for(limit)
+        gamma = goal_discount_for(limit) if goal_task else discount_for(limit)
         picked.append(f"gamma {gamma:.3f}")
     if random_action_repeat is None:
         random_action_repeat = longest_hold_for(limit, goal_task)

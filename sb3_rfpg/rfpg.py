@@ -1,5 +1,6 @@
 import io
 import pathlib
+import warnings
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -50,7 +51,8 @@ class RFPG(OffPolicyAlgorithm):
     :param batch_size: Minibatch size n of each gradient update (Algorithm 1, line 8)
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
     :param gamma: the discount of eq. 5: a target k steps away is worth gamma^k. None: ``1 - 2 / T`` within
-        [0.95, 0.99] for the env's time limit T (``sb3_rfpg.episodes``), 0.99 from 200 steps on or without one
+        [0.95, 0.99] for the env's time limit T, 0.99 from 200 steps on or without one; on a goal task
+        ``d / (d + 1)`` for d = T / 10, the farthest goal that A heads for without a waypoint (``sb3_rfpg.episodes``)
     :param train_freq: Update the model every ``train_freq`` steps, or a tuple like ``(5, "step")``; the default, one
         gradient step per two env steps, halves the time per env step, and 1 reaches a target in fewer env steps
     :param gradient_steps: How many gradient steps to do after each rollout (``-1``: as many as env steps)
@@ -77,8 +79,10 @@ class RFPG(OffPolicyAlgorithm):
         balance: G is level over the safe states, and A swings between updates); from A once one is. True: always
     :param target_batch_size: number of transitions into a target state (w = +1) added to each batch, so that eq. 6
         and Ŵ see the rarest states at every step; 0 disables it
-    :param waypoints: on a goal-conditioned task, deterministic actions towards a far goal head for a waypoint through
-        a graph over stored states that G measures (``sb3_rfpg.waypoints``); for goals such as a maze's far side
+    :param waypoints: on a goal-conditioned task, actions towards a goal more than a tenth of the time limit away head
+        for a waypoint through a graph over stored states that G measures, in training and in evaluation
+        (``sb3_rfpg.waypoints``). None: on every goal-conditioned task; False where each decision must stay as cheap
+        as A's alone (a plan costs about 1.5 ms on one CPU thread)
     :param replay_buffer_class: Replay buffer class to use, a ``StateQuantityReplayBuffer`` (the default for Box
         observations) or, for a goal-conditioned task, a ``GoalStateQuantityReplayBuffer`` (which relabels goals)
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
@@ -131,7 +135,7 @@ class RFPG(OffPolicyAlgorithm):
         predict_with_target: bool | None = None,
         target_batch_size: int = 16,
         random_action_repeat: int | None = None,
-        waypoints: bool = False,
+        waypoints: bool | None = None,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         optimize_memory_usage: bool = False,
@@ -192,7 +196,7 @@ class RFPG(OffPolicyAlgorithm):
         self.waypoints = waypoints
         # The waypoint planner's nodes and the time limit that its thresholds are shares of, saved (its graph is not)
         self._waypoint_nodes: np.ndarray | None = None
-        self._episode_steps = time_limit(self.env) if waypoints else None
+        self._episode_steps = time_limit(self.env)
         self.observation_statistics: RunningMeanStd | None = None
         # Whether a state with w != 0 (a target or a failure) has been stored, for explore_until_outcome, and a target
         self._outcome_known = False
@@ -215,6 +219,8 @@ class RFPG(OffPolicyAlgorithm):
             bounds = (-vec_normalize.clip_obs, vec_normalize.clip_obs)
             self.policy_kwargs = {"observation_bounds": bounds, **self.policy_kwargs}
         goal_task = is_goal_space(self.observation_space)
+        planned_by_default = self.waypoints is None and goal_task
+        self.waypoints = goal_task if self.waypoints is None else self.waypoints
         if self.waypoints and not goal_task:
             raise ValueError("waypoints=True plans towards goals: it needs a goal-conditioned task (Dict observations)")
         self.replay_buffer_class = replay_buffer_class_for(self.observation_space, self.replay_buffer_class)
@@ -235,6 +241,8 @@ class RFPG(OffPolicyAlgorithm):
             self.observation_statistics = RunningMeanStd(shape=unbounded.shape)
         if self.verbose >= 1:
             print(f"RFPG: {self.policy.describe_observations()}")
+            if planned_by_default:
+                print(f"RFPG: waypoints towards goals beyond {self.planner.min_distance:.0f} steps")  # type: ignore[union-attr]
         self.exploration_schedule = FloatSchedule(self.exploration_rate)
         self._random_actions = HeldRandomActions(self.action_space, self.random_action_repeat)  # type: ignore[arg-type]
         self.current_exploration_rate = self._exploration_rate()
@@ -258,8 +266,18 @@ class RFPG(OffPolicyAlgorithm):
         )
         self.planner = None
         if self.waypoints:
-            self.planner = WaypointPlanner(self.imagination, self._waypoint_nodes, self._episode_steps)
-            self.policy.goal_planner = self.planner.retarget
+            self.planner = WaypointPlanner(self.imagination, self._waypoint_nodes, self._episode_steps, in_training=True)
+            self._connect_planner()
+
+    def _connect_planner(self) -> None:
+        """The policy plans with the env, whose ``compute_reward`` says which waypoints are reached; without one it cannot."""
+        self.policy.goal_planner = None if self.env is None else self.planner.retarget  # type: ignore[union-attr]
+        if self.env is None:
+            warnings.warn(
+                "This model plans waypoints with its env's compute_reward and has no env: its actions head straight for "
+                "the goal until it has one (RFPG.load(path, env=env) or model.set_env(env))",
+                stacklevel=2,
+            )
 
     def _imagined_state_quantities(self, states: th.Tensor) -> th.Tensor:
         """w of imagined goal-conditioned states, read by the replay buffer in the env's own units."""
@@ -296,10 +314,7 @@ class RFPG(OffPolicyAlgorithm):
                 print(f"RFPG: a target is stored at step {self.num_timesteps}: deterministic actions come from A now")
 
     def _sample_action(
-        self,
-        learning_starts: int,
-        action_noise: ActionNoise | None = None,
-        n_envs: int = 1,
+        self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1
     ) -> tuple[np.ndarray, np.ndarray]:
         # Algorithm 1 line 6: epsilon-greedy, each random action held for up to random_action_repeat steps
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
@@ -484,6 +499,8 @@ class RFPG(OffPolicyAlgorithm):
         super().set_env(env, force_reset=force_reset)
         if isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer):
             self.replay_buffer.set_env(self.env)  # type: ignore[arg-type]
+        if self.planner is not None:
+            self._connect_planner()
 
     def load_replay_buffer(self, path: str | pathlib.Path | io.BufferedIOBase, truncate_last_traj: bool = True) -> None:
         super().load_replay_buffer(path, truncate_last_traj)

@@ -36,10 +36,13 @@ DEFAULT_TIME_LIMIT = 600
 def steps_from_values(values: th.Tensor, gamma: float) -> th.Tensor:
     """
     The number of steps d that a goal-conditioned value V = gamma^d stands for, in the shape of ``values``: 0 at
-    V >= 1, and infinite where V <= 0 (no known way to the goal).
+    V >= 1, and infinite where V <= 0 (no known way to the goal) or, under gamma = 0, where V < 1.
     """
+    infinite = th.full_like(values, math.inf)
+    if gamma <= 0.0:
+        return th.where(values >= 1.0, th.zeros_like(values), infinite)
     steps = th.log(values.clamp(min=1e-12, max=1.0)) / math.log(gamma)
-    return th.where(values > 0, steps, th.full_like(values, math.inf))
+    return th.where(values > 0, steps, infinite)
 
 
 def shortest_paths(lengths: th.Tensor) -> tuple[th.Tensor, th.Tensor]:

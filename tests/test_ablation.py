@@ -4,7 +4,7 @@ import torch as th
 from helpers import ENV_ID, TINY
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from benchmarks.readings import AblatedRFPG, goal_discount_for
+from benchmarks.readings import AblatedRFPG
 from benchmarks.studies import ablation
 from benchmarks.suite.registry import ABLATIONS, ALGORITHMS, SUITES
 
@@ -44,13 +44,13 @@ def test_every_arm_of_the_ablation_suite_changes_what_it_names(name):
     assert changed, f"{name} changes nothing"
 
 
-def test_waypoints_in_training_are_saved_with_the_model(tmp_path):
+def test_waypoints_at_evaluation_only_are_saved_with_the_model(tmp_path):
     env = DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random")])
-    model = AblatedRFPG("MultiInputPolicy", env, waypoints=True, waypoints_in_training=True, **TINY)
-    assert model.planner.in_training and not AblatedRFPG("MultiInputPolicy", env, waypoints=True).planner.in_training
+    model = AblatedRFPG("MultiInputPolicy", env, waypoints_in_training=False, **TINY)
+    assert not model.planner.in_training and AblatedRFPG("MultiInputPolicy", env).planner.in_training
     model.learn(200)
     model.save(tmp_path / "model")
-    assert AblatedRFPG.load(tmp_path / "model", env=env).planner.in_training
+    assert not AblatedRFPG.load(tmp_path / "model", env=env).planner.in_training
 
 
 def test_holds_from_the_time_limit_on_every_task_or_100_steps_on_every_task(capsys):
@@ -61,19 +61,15 @@ def test_holds_from_the_time_limit_on_every_task_or_100_steps_on_every_task(caps
     goal_lake = "ContinuousFrozenLakeGoal-v0"
     assert AblatedRFPG("MultiInputPolicy", goal_lake, **TINY)._random_actions.max_repeat == 10
     held_long = AblatedRFPG("MultiInputPolicy", goal_lake, gamma_from_time_limit=True, **TINY)
-    assert held_long.gamma == pytest.approx(0.98) and held_long._random_actions.max_repeat == 100
+    assert held_long.gamma == pytest.approx(0.95) and held_long._random_actions.max_repeat == 100
 
 
-def test_gamma_from_a_tenth_of_the_time_limit_on_a_goal_task(capsys):
-    # d / (d + 1) for d = T / 10, within [0.95, 0.99]
-    assert [goal_discount_for(limit) for limit in (50, 200, 600, 10_000, None)] == pytest.approx(
-        [0.95, 20 / 21, 60 / 61, 0.99, 0.99]
-    )
+def test_gamma_from_the_whole_time_limit_on_a_goal_task(capsys):
     goal_lake = DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal8x8-v0", goal="random")])
-    model = AblatedRFPG("MultiInputPolicy", goal_lake, goal_discount=True, waypoints=True, verbose=1, **TINY)
-    # The value targets and the planner's distances read the same gamma
-    assert model.gamma == model.imagination.gamma == model.planner.gamma == pytest.approx(20 / 21)
-    assert "RFPG: gamma 0.952 from a tenth of the time limit" in capsys.readouterr().out
+    model = AblatedRFPG("MultiInputPolicy", goal_lake, episode_discount=True, verbose=1, **TINY)
+    # 1 - 2 / T as on the other tasks, for the value targets and the planner's distances alike
+    assert model.gamma == model.imagination.gamma == model.planner.gamma == pytest.approx(0.99)
+    assert "RFPG: gamma 0.990 from the whole time limit" in capsys.readouterr().out
     # A task without goals, and a gamma of the caller's, keep theirs
-    assert AblatedRFPG("MlpPolicy", ENV_ID, goal_discount=True, **TINY).gamma == pytest.approx(0.98)
-    assert AblatedRFPG("MultiInputPolicy", goal_lake, goal_discount=True, gamma=0.9, **TINY).gamma == 0.9
+    assert AblatedRFPG("MlpPolicy", ENV_ID, episode_discount=True, **TINY).gamma == pytest.approx(0.98)
+    assert AblatedRFPG("MultiInputPolicy", goal_lake, episode_discount=True, gamma=0.9, **TINY).gamma == 0.9

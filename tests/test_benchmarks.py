@@ -125,17 +125,17 @@ def test_steps_to_success():
 def test_speed(tmp_path):
     output = tmp_path / "speed.md"
     arguments = ["--rounds", "1", "--env-steps", "10", "--gradient-steps", "10", "--decisions", "5", "--warmup", "300"]
-    rows = ["RFPG", "RFPG (relabelled goals, waypoints)", "DDPG", "SAC + HER"]
+    rows = ["RFPG", "RFPG (relabelled goals)", "DDPG", "SAC + HER"]
     speed.main([*arguments, "--algos", *rows, "--output", str(output)])
     table = output.read_text()
     # The header gives the command that wrote the table, its rows and output file included
-    assert "--algos 'RFPG' 'RFPG (relabelled goals, waypoints)' 'DDPG' 'SAC + HER'" in table.splitlines()[2]
+    assert "--algos 'RFPG' 'RFPG (relabelled goals)' 'DDPG' 'SAC + HER'" in table.splitlines()[2]
     assert f"--output {output}`" in table.splitlines()[2]
     for name in rows:
         assert f"| {name} |" in table
     assert "| TD3 |" not in table
     # Every row times its decisions; the one that plans, also the build of its waypoint graph
-    assert "| ms per decision |" in table and table.count("| RFPG (relabelled goals, waypoints) |") == 2
+    assert "| ms per decision |" in table and table.count("| RFPG (relabelled goals) |") == 2
 
 
 @pytest.mark.slow

@@ -235,8 +235,13 @@ def test_goal_model_learns_saves_and_loads(tmp_path):
     loaded.load_replay_buffer(tmp_path / "buffer")
     assert loaded.replay_buffer.size() == model.replay_buffer.size()
     loaded.learn(100, reset_num_timesteps=False)
-    # A model loaded without an env still predicts
-    np.testing.assert_array_equal(RFPG.load(tmp_path / "goal").predict(observations, deterministic=True)[0], actions)
+    # A model loaded without an env still predicts, without waypoints, which read the env's w
+    with pytest.warns(UserWarning, match="has no env"):
+        without_env = RFPG.load(tmp_path / "goal")
+    waypoints, model.policy.goal_planner = model.policy.goal_planner, None
+    direct = model.predict(observations, deterministic=True)[0]
+    np.testing.assert_array_equal(without_env.predict(observations, deterministic=True)[0], direct)
+    model.policy.goal_planner = waypoints
 
 
 def test_goal_model_with_several_envs_and_vec_normalize():

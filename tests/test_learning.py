@@ -182,13 +182,13 @@ WALLED_LAKE_SEEDS = (0, 1, 2)
 
 def waypoint_gain(seed: int, n_steps: int) -> tuple[float, float]:
     """
-    The walled lake trained from random starts with waypoints on (which leave training as it is), and the same model's
+    The walled lake trained from random starts with the defaults (waypoints in training too), and the same model's
     success from the fixed start with and without a plan, on the same goals.
 
     :return: the success with waypoints, and without
     """
     env = gym.make("ContinuousFrozenLakeGoal-v0", start="random", **WALLED_LAKE)
-    model = RFPG("MultiInputPolicy", env, seed=seed, waypoints=True).learn(n_steps)
+    model = RFPG("MultiInputPolicy", env, seed=seed).learn(n_steps)
     with_plan = success_rate(model, "ContinuousFrozenLakeGoal-v0", 50, first_seed=10_000, **WALLED_LAKE)
     planner, model.policy.goal_planner = model.policy.goal_planner, None
     without_plan = success_rate(model, "ContinuousFrozenLakeGoal-v0", 50, first_seed=10_000, **WALLED_LAKE)
@@ -197,8 +197,8 @@ def waypoint_gain(seed: int, n_steps: int) -> tuple[float, float]:
 
 
 def test_waypoints_take_far_goals_around_a_wall():
-    # After 10,000 steps seeds 0-4 reach 98, 84, 84, 100 and 100 % of the goals with waypoints, and 54, 46, 50, 60 and
-    # 56 % without: the goals below the wall are what A alone misses
+    # After 10,000 steps seeds 0, 1 and 2 reach 100 % of the goals with waypoints, and 58, 58 and 52 % without (models
+    # trained without waypoints: 54, 50 and 54 %): the goals below the wall are what A alone misses
     def ahead(seed: int) -> bool:
         with_plan, without_plan = waypoint_gain(seed, 10_000)
         return with_plan >= without_plan + 0.2
@@ -209,7 +209,7 @@ def test_waypoints_take_far_goals_around_a_wall():
 @pytest.mark.slow
 def test_waypoints_of_a_young_value_are_not_ahead():
     # The check above can fail: after 5,000 steps G's distances are not yet the lake's, and the plans gain nothing.
-    # Seeds 0, 1 and 2 reach 30, 34 and 42 % with waypoints, 30, 36 and 46 % without
+    # Seeds 0, 1 and 2 reach 48, 32 and 38 % with waypoints, 50, 32 and 34 % without
     def ahead(seed: int) -> bool:
         with_plan, without_plan = waypoint_gain(seed, 5_000)
         return with_plan >= without_plan + 0.2

@@ -26,6 +26,8 @@ def test_steps_from_values():
     steps = steps_from_values(values, gamma=0.9)
     assert steps[:3].tolist() == pytest.approx([3.0, 0.0, 0.5], abs=1e-5)
     assert th.isinf(steps[3:]).all()
+    # Under gamma = 0 only a goal reached has a known distance
+    assert steps_from_values(values, gamma=0.0).tolist() == [math.inf, 0.0, math.inf, math.inf, math.inf]
 
 
 def line_graph(blocked: th.Tensor | None = None) -> WaypointGraph:
@@ -162,10 +164,10 @@ def test_far_goals_are_retargeted_to_a_waypoint():
     waypoint = retargeted[0, layout.desired]
     assert waypoint[1] == 0.0 and 0.0 < waypoint[0] <= 6.0
     assert th.equal(retargeted[1], observations[1]) and th.equal(retargeted[0, :4], observations[0, :4])
-    # The actions of training keep their goal, unless the planner plans them too
+    # The actions of training head for the waypoint too, as RFPG's planner plans them, unless it plans evaluations only
+    assert planner.in_training and th.equal(planner.retarget(observations, deterministic=False), retargeted)
+    planner.in_training = False
     assert th.equal(planner.retarget(observations, deterministic=False), observations)
-    planner.in_training = True
-    assert th.equal(planner.retarget(observations, deterministic=False), retargeted)
 
 
 def test_the_distances_to_an_episode_goal_are_read_once():
@@ -198,7 +200,6 @@ def test_the_training_graph_is_built_again_every_so_often():
     model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=True, **TINY)
     model.learn(200)
     planner = model.planner
-    planner.in_training = True
     graph = planner.training_graph()
     # G changes at every update: a deterministic plan builds a new graph, the actions of training keep theirs
     model.train(gradient_steps=1, batch_size=32)
@@ -291,9 +292,13 @@ def test_waypoint_nodes_save_and_load_and_the_graph_is_built_again(tmp_path):
     actions = model.predict(observations, deterministic=True)[0]
     edges = model.planner.graph.edges
     model.save(tmp_path / "model")
-    # A plan reads w of the nodes' goals from the env: a model loaded without one says so
-    with pytest.raises(RuntimeError, match="load it with its env"):
-        RFPG.load(tmp_path / "model").predict(observations, deterministic=True)
+    # A plan reads w of the nodes' goals from the env: a model loaded without one says so, and acts without a plan
+    with pytest.warns(UserWarning, match="head straight for the goal until it has one"):
+        without_env = RFPG.load(tmp_path / "model")
+    assert without_env.policy.goal_planner is None
+    without_env.predict(observations, deterministic=True)
+    without_env.set_env(goal_lake())
+    assert without_env.policy.goal_planner == without_env.planner.retarget
     loaded = RFPG.load(tmp_path / "model", env=goal_lake(max_episode_steps=50))
     assert th.equal(loaded.planner.nodes, model.planner.nodes) and loaded.planner.graph is None
     # The thresholds come from the saved model, not from the env (whose time limit is 50)
@@ -303,9 +308,12 @@ def test_waypoint_nodes_save_and_load_and_the_graph_is_built_again(tmp_path):
     assert loaded.planner.graph is not None and th.equal(loaded.planner.graph.edges, edges)
 
 
-def test_waypoints_leave_training_as_it_is():
-    # Planning acts on deterministic actions only, and draws its nodes without moving the generators on
+def test_waypoints_at_evaluation_only_leave_training_as_it_is():
+    # Planning deterministic actions only, the planner draws its nodes without moving the generators on
     def trained(waypoints):
-        return RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=waypoints, **TINY).learn(300).get_parameters()
+        model = RFPG("MultiInputPolicy", goal_lake(), seed=0, waypoints=waypoints, **TINY)
+        if waypoints:
+            model.planner.in_training = False
+        return model.learn(300).get_parameters()
 
     assert nested_equal(trained(True), trained(False))

@@ -165,32 +165,14 @@ ALGORITHMS = {
     "rfpg_defaults_target_deployed": Algorithm(
         "RFPG (defaults, A-target always deployed)", "rfpg", "rfpg_defaults", {"predict_with_target": "True"}
     ),
-    # The same with waypoints towards far goals (sb3_rfpg.waypoints): trained as the defaults, evaluated with a plan
-    "rfpg_waypoints": Algorithm("RFPG (defaults, waypoints)", "rfpg", "rfpg_defaults", {"waypoints": "True"}),
-    # ... and the actions of training head for the waypoints too, so that far goals are reached and learned in training
-    "rfpg_waypoints_training": Algorithm(
-        "RFPG (defaults, waypoints in training too)",
-        "rfpg_ablation",
-        "rfpg_defaults",
-        {"waypoints": "True", "waypoints_in_training": "True"},
+    # The defaults without waypoints towards far goals (sb3_rfpg.waypoints), with them at evaluation only (training acts
+    # as without them), and with gamma from the whole time limit on a goal task, as on the others
+    "rfpg_no_waypoints": Algorithm("RFPG (defaults, no waypoints)", "rfpg", "rfpg_defaults", {"waypoints": "False"}),
+    "rfpg_waypoints_evaluation": Algorithm(
+        "RFPG (defaults, waypoints at evaluation only)", "rfpg_ablation", "rfpg_defaults", {"waypoints_in_training": "False"}
     ),
-    # The defaults with gamma from a tenth of the time limit on a goal task (benchmarks.readings.goal_discount_for), without
-    # waypoints and with them in training too
-    "rfpg_goal_discount": Algorithm(
-        "RFPG (defaults, gamma from a tenth of the time limit)", "rfpg_ablation", "rfpg_defaults", {"goal_discount": "True"}
-    ),
-    "rfpg_goal_discount_waypoints_training": Algorithm(
-        "RFPG (defaults, gamma from a tenth of the time limit, waypoints in training too)",
-        "rfpg_ablation",
-        "rfpg_defaults",
-        {"goal_discount": "True", "waypoints": "True", "waypoints_in_training": "True"},
-    ),
-    # ... with the deterministic actions from A-target, the Polyak average of A: the same training, evaluated with it
-    "rfpg_goal_discount_waypoints_training_target": Algorithm(
-        "RFPG (defaults, gamma from a tenth of the time limit, waypoints in training too, A-target deployed)",
-        "rfpg_ablation",
-        "rfpg_defaults",
-        {"goal_discount": "True", "waypoints": "True", "waypoints_in_training": "True", "predict_with_target": "True"},
+    "rfpg_episode_discount": Algorithm(
+        "RFPG (defaults, gamma from the whole time limit)", "rfpg_ablation", "rfpg_defaults", {"episode_discount": "True"}
     ),
     # The defaults with random actions held for a tenth of the env's time limit on every task, as on goal tasks
     # (benchmarks.readings.AblatedRFPG)
@@ -342,10 +324,17 @@ GOAL_DEFAULTS_PIECES = {
 
 def goal_defaults_suite(env_id: str) -> Suite:
     """
-    RFPG's defaults, with and without waypoints and with gamma from a tenth of the time limit, beside the tuned RFPG and
-    SAC and TQC + HER on a goal task, the goals suite's protocol.
+    RFPG's defaults, also without waypoints and with gamma from the whole time limit, beside the tuned RFPG and SAC and
+    TQC + HER on a goal task, the goals suite's protocol.
     """
-    algorithms = ("rfpg_defaults", "rfpg_waypoints", "rfpg_goal_discount", "rfpg_goals", "sac_her_goals", "tqc_her_goals")
+    algorithms = (
+        "rfpg_defaults",
+        "rfpg_no_waypoints",
+        "rfpg_episode_discount",
+        "rfpg_goals",
+        "sac_her_goals",
+        "tqc_her_goals",
+    )
     return Suite(algorithms, (env_id,), (0, 1, 2, 3, 4), {env_id: GOAL_TASK_STEPS[env_id]}, n_evaluations=10, eval_episodes=30)
 
 
@@ -455,16 +444,16 @@ SUITES = {
         eval_episodes=30,
     ),
     "time_limit_rules_lakes": both_lakes_suite(("rfpg_time_limit_rules_lakes", "rfpg_gamma_from_time_limit_lakes")),
-    # Far goals: RFPG's defaults with and without waypoints, at evaluation only and in training too, and with gamma from
-    # a tenth of the time limit, against SAC and TQC + HER (the goal suites' runs, shared)
+    # Far goals: RFPG's defaults (waypoints in training and evaluation), without waypoints, with them at evaluation
+    # only, with gamma from the whole time limit and with A-target deployed, against SAC and TQC + HER (the goal suites'
+    # runs, shared)
     "mazes": Suite(
         (
             "rfpg_defaults",
-            "rfpg_waypoints",
-            "rfpg_waypoints_training",
-            "rfpg_goal_discount",
-            "rfpg_goal_discount_waypoints_training",
-            "rfpg_goal_discount_waypoints_training_target",
+            "rfpg_no_waypoints",
+            "rfpg_waypoints_evaluation",
+            "rfpg_episode_discount",
+            "rfpg_defaults_target_deployed",
             "sac_her_goals",
             "tqc_her_goals",
         ),
