@@ -9,7 +9,7 @@ steps on, where one-step targets (``horizon=1``, the other defaults unchanged) a
 to 16,000). The checks train 12,000 steps, half as many again as the defaults need, and take the majority of the three
 seeds, so that a floating-point trajectory of another CPU that learns a little later, or one seed's luck, decides
 neither.
-``test_relabelled_goals_learn_the_goal_lake`` is the goal-conditioned check: relabelled goals on the 4x4 goal lake with
+``test_learns_the_goal_lake_with_random_goals`` is the goal-conditioned check: the defaults on the 4x4 goal lake with
 random goals, on a majority of three seeds; without relabelling (slow) the same seeds stay below the threshold.
 ``test_waypoints_take_far_goals_around_a_wall`` is the waypoint check: on a lake whose far goals lie behind a wall
 of holes, the same model with waypoints reaches more of them than without, on a majority of three seeds.
@@ -158,9 +158,16 @@ def goal_lake_success(seed: int, n_steps: int = GOAL_LAKE_STEPS, n_episodes: int
 
 
 def test_learns_the_goal_lake_with_random_goals():
-    # The defaults (relabelled goals, gamma 0.98 and random actions held up to 10 steps from the time limit of 100):
-    # seeds 0, 1 and 2 are at 60, 63 and 93 % at 6,000 steps (without relabelling 93, 63 and 57 %)
-    assert holds_for_most(lambda seed: goal_lake_success(seed) >= 0.5, GOAL_LAKE_SEEDS)
+    # The defaults (relabelled goals, waypoints, gamma 0.95 and random actions held up to 10 steps from the time limit of
+    # 100): seeds 0, 1 and 2 are at 100, 93 and 87 % at 6,000 steps
+    assert holds_for_most(lambda seed: goal_lake_success(seed) >= 0.75, GOAL_LAKE_SEEDS)
+
+
+@pytest.mark.slow
+def test_goals_that_are_not_relabelled_learn_the_goal_lake_slower():
+    # The check above can fail: without relabelling seeds 0, 1 and 2 are at 53, 77 and 60 %
+    no_relabelling = dict(replay_buffer_kwargs=dict(n_sampled_goal=0))
+    assert holds_for_most(lambda seed: goal_lake_success(seed, **no_relabelling) < 0.75, GOAL_LAKE_SEEDS)
 
 
 @pytest.mark.slow
