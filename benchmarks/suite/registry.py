@@ -434,7 +434,8 @@ SUITES = {
         eval_episodes=10,
     ),
     # gamma and the holds of random actions from the time limit, on the goal tasks whose tuned configs change both (and
-    # UMaze), and on the lakes, which the defaults solve
+    # UMaze), and on the lakes, which the defaults solve; the committed goal-task rows predate the goal tasks' gamma and
+    # waypoints (--rerun measures them with today's defaults)
     "time_limit_rules": Suite(
         ("rfpg_defaults", "rfpg_time_limit_rules", "rfpg_gamma_from_time_limit", "rfpg_goals", "sac_her_goals"),
         (FETCH_REACH, RANDOM_GOAL_LAKE, POINT_MAZE_UMAZE),
