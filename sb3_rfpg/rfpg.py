@@ -1,6 +1,5 @@
 import io
 import pathlib
-import warnings
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -267,17 +266,7 @@ class RFPG(OffPolicyAlgorithm):
         self.planner = None
         if self.waypoints:
             self.planner = WaypointPlanner(self.imagination, self._waypoint_nodes, self._episode_steps, in_training=True)
-            self._connect_planner()
-
-    def _connect_planner(self) -> None:
-        """The policy plans with the env, whose ``compute_reward`` says which waypoints are reached; without one it cannot."""
-        self.policy.goal_planner = None if self.env is None else self.planner.retarget  # type: ignore[union-attr]
-        if self.env is None:
-            warnings.warn(
-                "This model plans waypoints with its env's compute_reward and has no env: its actions head straight for "
-                "the goal until it has one (RFPG.load(path, env=env) or model.set_env(env))",
-                stacklevel=2,
-            )
+            self.policy.goal_planner = self.planner.goal_planner(has_env=self.env is not None)
 
     def _imagined_state_quantities(self, states: th.Tensor) -> th.Tensor:
         """w of imagined goal-conditioned states, read by the replay buffer in the env's own units."""
@@ -500,7 +489,7 @@ class RFPG(OffPolicyAlgorithm):
         if isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer):
             self.replay_buffer.set_env(self.env)  # type: ignore[arg-type]
         if self.planner is not None:
-            self._connect_planner()
+            self.policy.goal_planner = self.planner.goal_planner(has_env=True)
 
     def load_replay_buffer(self, path: str | pathlib.Path | io.BufferedIOBase, truncate_last_traj: bool = True) -> None:
         super().load_replay_buffer(path, truncate_last_traj)

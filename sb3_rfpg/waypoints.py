@@ -7,6 +7,8 @@ Under eq. 5 a target d steps away is worth gamma^d, so a value V in (0, 1] stand
 """
 
 import math
+import warnings
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -336,6 +338,20 @@ class WaypointPlanner:
         steps = self.steps(from_nodes)
         self._goal_steps = (desired_goals.clone(), steps)
         return steps
+
+    def goal_planner(self, has_env: bool) -> Callable[[th.Tensor, bool], th.Tensor] | None:
+        """
+        What the policy plans with (``RFPGPolicy.goal_planner``): ``retarget`` where the model has its env, whose
+        ``compute_reward`` says which waypoints are reached; without one None, with a warning.
+        """
+        if has_env:
+            return self.retarget
+        warnings.warn(
+            "This model plans waypoints with its env's compute_reward and has no env: its actions head straight for the "
+            "goal until it has one (RFPG.load(path, env=env) or model.set_env(env))",
+            stacklevel=3,
+        )
+        return None
 
     def retarget(self, observations: th.Tensor, deterministic: bool = True) -> th.Tensor:
         """
