@@ -125,6 +125,14 @@ def test_predicted_candidates_are_the_predictions_of_repeated_states(net_arch):
     th.testing.assert_close(predicted, repeated)
 
 
+@pytest.mark.parametrize("out_features", [1, 3])
+def test_ensemble_linear_is_one_linear_layer_per_member(out_features):
+    layer = EnsembleLinear(n_members=2, in_features=4, out_features=out_features)
+    inputs = th.randn(2, 6, 4)
+    expected = th.stack([inputs[k] @ layer.weight[k] + layer.bias[k] for k in range(2)])
+    th.testing.assert_close(layer(inputs), expected)
+
+
 def test_training_mode_reaches_every_network():
     model = make_model(seed=0)
     for mode in (False, True, True, False):

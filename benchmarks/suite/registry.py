@@ -324,13 +324,14 @@ GOAL_DEFAULTS_PIECES = {
 
 def goal_defaults_suite(env_id: str) -> Suite:
     """
-    RFPG's defaults, also without waypoints and with gamma from the whole time limit, beside the tuned RFPG and SAC and
-    TQC + HER on a goal task, the goals suite's protocol.
+    RFPG's defaults, also without waypoints, with gamma from the whole time limit and with A-target deployed, beside
+    the tuned RFPG and SAC and TQC + HER on a goal task, the goals suite's protocol.
     """
     algorithms = (
         "rfpg_defaults",
         "rfpg_no_waypoints",
         "rfpg_episode_discount",
+        "rfpg_defaults_target_deployed",
         "rfpg_goals",
         "sac_her_goals",
         "tqc_her_goals",
