@@ -9,10 +9,11 @@ import matplotlib
 import numpy as np
 import pytest
 import torch as th
+import yaml
 
 from benchmarks import speed, suite
 from benchmarks.goal_envs import IsSuccessInfoWrapper
-from benchmarks.studies import planner, stalls
+from benchmarks.studies import deployed_target, planner, stalls
 from benchmarks.suite.plots import plot_training_success
 from benchmarks.suite.results import MEASURES
 from sb3_rfpg import RFPG
@@ -493,6 +494,29 @@ def test_model_error_pieces():
 
 def model_deploys_target(folder) -> bool:
     return bool(RFPG.load(folder / "model.zip").policy.predict_with_target)
+
+
+def test_the_deployed_target_study_evaluates_both_actors_on_a_zoo_run(tmp_path, capsys):
+    # A run's folder as the zoo writes it: the final model, and its settings beside it
+    env_id = "ContinuousFrozenLakeGoal-v0"
+    settings = tmp_path / env_id
+    settings.mkdir()
+    (settings / "args.yml").write_text(yaml.dump({"env": env_id, "env_kwargs": {"goal": "random"}, "eval_env_kwargs": None}))
+    (settings / "config.yml").write_text(yaml.dump({"policy": "MultiInputPolicy"}))
+    env = gym.make(env_id, goal="random", start="random")
+    model = RFPG("MultiInputPolicy", env, learning_starts=150, policy_kwargs={"net_arch": [16]}, seed=0).learn(300)
+    model.save(tmp_path / env_id)
+    deployed_target.main(tmp_path, 4)
+    lines = capsys.readouterr().out.splitlines()[-2:]
+    assert ", A: " in lines[0] and ", A-target: " in lines[1]
+    shares = [float(line.split(": ")[-1].split("%")[0]) for line in lines]
+    assert all(share in (0.0, 25.0, 50.0, 75.0, 100.0) for share in shares)
+    # The same episodes: a model whose A-target is A reaches the same goals with both
+    model.actor_target.load_state_dict(model.actor.state_dict())
+    model.save(tmp_path / env_id)
+    deployed_target.main(tmp_path, 4)
+    first, second = capsys.readouterr().out.splitlines()[-2:]
+    assert first.split(": ")[-1] == second.split(": ")[-1]
 
 
 def test_the_stalls_study_describes_each_miss(tmp_path, monkeypatch, capsys):
