@@ -26,9 +26,14 @@ def stored_outcomes(infos: list[dict[str, Any]], dones: np.ndarray, relabels: bo
     return bool((state_quantities != 0).any()), bool((state_quantities == 1).any())
 
 
-def deploys_target(predict_with_target: bool | None, target_known: bool) -> bool:
-    """Whether deterministic actions come from A-target: as ``predict_with_target`` says, or (None) until a target is known."""
-    return not target_known if predict_with_target is None else predict_with_target
+def deploys_target(predict_with_target: bool | None, target_known: bool, goal_task: bool) -> bool:
+    """
+    Whether deterministic actions come from A-target: as ``predict_with_target`` says, or (None) on a goal-conditioned
+    task always and elsewhere until a target is known.
+    """
+    if predict_with_target is None:
+        return goal_task or not target_known
+    return predict_with_target
 
 
 class HeldRandomActions:

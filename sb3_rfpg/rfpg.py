@@ -74,8 +74,10 @@ class RFPG(OffPolicyAlgorithm):
     :param actor_horizon: number of imagined steps through P and A that eq. 4 looks ahead; 1 is eq. 4 as it reads.
         More helps where the way to a target first leads away from it (a wall between the two)
     :param predict_with_target: deterministic actions, as ``EvalCallback`` takes, come from A-target, the Polyak
-        average of A. None: while no target (w = +1) is stored, as where the only outcomes are failures (a pole to
-        balance: G is level over the safe states, and A swings between updates); from A once one is. True: always
+        average of A. None: on a goal-conditioned task always (A turns towards each new goal from update to update,
+        and its average is steadier); elsewhere while no target (w = +1) is stored, as where the only outcomes are
+        failures (a pole to balance: G is level over the safe states, and A swings between updates), and from A once
+        one is. True: always; False: never
     :param target_batch_size: number of transitions into a target state (w = +1) added to each batch, so that eq. 6
         and Ŵ see the rarest states at every step; 0 disables it
     :param waypoints: on a goal-conditioned task, actions towards a goal more than a tenth of the time limit away head
@@ -226,7 +228,7 @@ class RFPG(OffPolicyAlgorithm):
         # The policy says which actor predicts deterministic actions, and a goal buffer recomputes w of relabelled goals
         # with the env (as SB3's HerReplayBuffer does); the caller's kwargs stay as given
         policy_kwargs, buffer_kwargs = self.policy_kwargs, self.replay_buffer_kwargs
-        deployed_target = deploys_target(self.predict_with_target, self._target_known)
+        deployed_target = deploys_target(self.predict_with_target, self._target_known, goal_task)
         self.policy_kwargs = {**policy_kwargs, "predict_with_target": deployed_target}
         if goal_task:
             self.replay_buffer_kwargs = {**buffer_kwargs, "env": self.env}
@@ -242,6 +244,8 @@ class RFPG(OffPolicyAlgorithm):
             print(f"RFPG: {self.policy.describe_observations()}")
             if planned_by_default:
                 print(f"RFPG: waypoints towards goals beyond {self.planner.min_distance:.0f} steps")  # type: ignore[union-attr]
+            if goal_task and self.predict_with_target is None:
+                print("RFPG: deterministic actions come from A-target, the Polyak average of A (a goal-conditioned task)")
         self.exploration_schedule = FloatSchedule(self.exploration_rate)
         self._random_actions = HeldRandomActions(self.action_space, self.random_action_repeat)  # type: ignore[arg-type]
         self.current_exploration_rate = self._exploration_rate()
@@ -298,9 +302,11 @@ class RFPG(OffPolicyAlgorithm):
             relabels = isinstance(replay_buffer, GoalStateQuantityReplayBuffer) and replay_buffer.relabels
             outcome, self._target_known = stored_outcomes(infos, dones, relabels)
             self._outcome_known = self._outcome_known or outcome
-            self.policy.predict_with_target = deploys_target(self.predict_with_target, self._target_known)
-            if self._target_known and self.predict_with_target is None and self.verbose >= 1:
+            goal_task = is_goal_space(self.observation_space)
+            deployed_target = deploys_target(self.predict_with_target, self._target_known, goal_task)
+            if self.policy.predict_with_target and not deployed_target and self.verbose >= 1:
                 print(f"RFPG: a target is stored at step {self.num_timesteps}: deterministic actions come from A now")
+            self.policy.predict_with_target = deployed_target
 
     def _sample_action(
         self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1

@@ -310,3 +310,25 @@ def test_goal_wrapper():
         GoalStateQuantityWrapper(env)
     with pytest.raises(ValueError, match="StateQuantityWrapper"):
         GoalStateQuantityWrapper(gym.make("CartPole-v1"))
+
+
+@pytest.mark.parametrize("predict_with_target", [None, False])
+def test_goal_model_deploys_a_target_by_default(predict_with_target, capsys):
+    # On a goal task the default deploys A-target from the first step on, relabelled targets or not, and says so once
+    env = goal_env(goal="random", start="random")
+    model = RFPG("MultiInputPolicy", env, seed=0, predict_with_target=predict_with_target, verbose=1, **TINY)
+    assert model.policy.predict_with_target == (predict_with_target is None)
+    model.learn(300)
+    assert model._target_known
+    assert model.policy.predict_with_target == (predict_with_target is None)
+    out = capsys.readouterr().out
+    assert out.count("deterministic actions come from A-target") == (predict_with_target is None)
+    assert "deterministic actions come from A now" not in out
+    # Without the plan, whose waypoints both actors would be given alike
+    model.policy.goal_planner = None
+    observations = env.reset()
+    deployed = model.actor_target if predict_with_target is None else model.actor
+    with th.no_grad():
+        expected = deployed(model.policy.goal_layout.flatten(model.policy.obs_to_tensor(observations)[0])).numpy()
+    actions = model.predict(observations, deterministic=True)[0]
+    np.testing.assert_allclose(actions, model.policy.unscale_action(expected), atol=1e-5)
