@@ -159,13 +159,13 @@ def goal_lake_success(seed: int, n_steps: int = GOAL_LAKE_STEPS, n_episodes: int
 
 def test_learns_the_goal_lake_with_random_goals():
     # The defaults (relabelled goals, waypoints, gamma 0.95 and random actions held up to 10 steps from the time limit of
-    # 100): seeds 0, 1 and 2 are at 100, 93 and 87 % at 6,000 steps
+    # 100, A-target deployed): seeds 0, 1 and 2 are at 80, 100 and 100 % at 6,000 steps
     assert holds_for_most(lambda seed: goal_lake_success(seed) >= 0.75, GOAL_LAKE_SEEDS)
 
 
 @pytest.mark.slow
 def test_goals_that_are_not_relabelled_learn_the_goal_lake_slower():
-    # The check above can fail: without relabelling seeds 0, 1 and 2 are at 53, 77 and 60 %
+    # The check above can fail: without relabelling seeds 0, 1 and 2 are at 63, 63 and 50 %
     no_relabelling = dict(replay_buffer_kwargs=dict(n_sampled_goal=0))
     assert holds_for_most(lambda seed: goal_lake_success(seed, **no_relabelling) < 0.75, GOAL_LAKE_SEEDS)
 
@@ -173,7 +173,7 @@ def test_goals_that_are_not_relabelled_learn_the_goal_lake_slower():
 @pytest.mark.slow
 def test_broken_goal_values_do_not_learn_the_goal_lake():
     # The check above can fail: with gamma = 0 the value of a goal never reaches the states a step or more away from it,
-    # and seeds 0, 1 and 2 are at 3, 10 and 10 % at 6,000 steps
+    # and seeds 0, 1 and 2 are at 13, 10 and 13 % at 6,000 steps
     assert holds_for_most(lambda seed: goal_lake_success(seed, gamma=0.0) < 0.5, GOAL_LAKE_SEEDS)
 
 
@@ -204,8 +204,9 @@ def waypoint_gain(seed: int, n_steps: int) -> tuple[float, float]:
 
 
 def test_waypoints_take_far_goals_around_a_wall():
-    # After 10,000 steps seeds 0, 1 and 2 reach 100 % of the goals with waypoints, and 58, 58 and 52 % without (models
-    # trained without waypoints: 54, 50 and 54 %): the goals below the wall are what A alone misses
+    # After 10,000 steps seeds 0, 1 and 2 reach 100, 96 and 100 % of the goals with waypoints, and 54, 52 and 54 %
+    # without (A deployed, models trained without waypoints: 54, 50 and 54 %): the goals below the wall are what A-target
+    # alone misses
     def ahead(seed: int) -> bool:
         with_plan, without_plan = waypoint_gain(seed, 10_000)
         return with_plan >= without_plan + 0.2
@@ -215,8 +216,8 @@ def test_waypoints_take_far_goals_around_a_wall():
 
 @pytest.mark.slow
 def test_waypoints_of_a_young_value_are_not_ahead():
-    # The check above can fail: after 5,000 steps G's distances are not yet the lake's, and the plans gain nothing.
-    # Seeds 0, 1 and 2 reach 48, 32 and 38 % with waypoints, 50, 32 and 34 % without
+    # The check above can fail: after 5,000 steps G's distances are not yet the lake's, and the plans gain little or lose.
+    # Seeds 0, 1 and 2 reach 44, 10 and 10 % with waypoints, 34, 34 and 28 % without
     def ahead(seed: int) -> bool:
         with_plan, without_plan = waypoint_gain(seed, 5_000)
         return with_plan >= without_plan + 0.2
