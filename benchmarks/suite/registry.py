@@ -160,8 +160,8 @@ ALGORITHMS = {
     "rfpg_goals": Algorithm("RFPG (relabelled goals)", "rfpg", "rfpg_goals"),
     # RFPG(policy, env) with no tuning argument: only what each task fixes (rfpg.yml's `defaults` variant)
     "rfpg_defaults": Algorithm("RFPG (defaults)", "rfpg", "rfpg_defaults"),
-    # The defaults with the deterministic action from A-target, the Polyak average of A, always (the defaults: until a
-    # target is stored)
+    # The defaults with the deterministic action from A-target, the Polyak average of A, always (what the defaults do on
+    # a goal task; elsewhere they deploy it until a target is stored)
     "rfpg_defaults_target_deployed": Algorithm(
         "RFPG (defaults, A-target always deployed)", "rfpg", "rfpg_defaults", {"predict_with_target": "True"}
     ),
