@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 import torch as th
 from helpers import ENV_ID, TINY, nested_equal
+from stable_baselines3.common.callbacks import EvalCallback
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_rfpg import RFPG
@@ -108,8 +110,12 @@ def test_no_waypoint_where_the_graph_is_no_shorter():
     assert waypoints.nodes.tolist() == [-1] and math.isinf(waypoints.path_lengths.item())
 
 
+def goal_lake_env(**kwargs) -> gym.Env:
+    return gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random", **kwargs)
+
+
 def goal_lake(**kwargs) -> DummyVecEnv:
-    return DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal-v0", goal="random", start="random", **kwargs)])
+    return DummyVecEnv([lambda: goal_lake_env(**kwargs)])
 
 
 def test_the_reach_of_a_plan_is_a_share_of_the_time_limit():
@@ -315,5 +321,17 @@ def test_waypoints_at_evaluation_only_leave_training_as_it_is():
         if waypoints:
             model.planner.in_training = False
         return model.learn(300).get_parameters()
+
+    assert nested_equal(trained(True), trained(False))
+
+
+@pytest.mark.parametrize("predict_with_target", [True, False])
+def test_evaluations_leave_training_as_it_is(predict_with_target):
+    # EvalCallback's deterministic decisions, from A or A-target and planned on the graph they build, move no generator
+    # of the training run and leave its plans as they are: a run with evaluations trains as one without
+    def trained(evaluate):
+        model = RFPG("MultiInputPolicy", goal_lake(), seed=0, predict_with_target=predict_with_target, **TINY)
+        callback = EvalCallback(Monitor(goal_lake_env()), eval_freq=100, n_eval_episodes=2) if evaluate else None
+        return model.learn(300, callback=callback).get_parameters()
 
     assert nested_equal(trained(True), trained(False))
