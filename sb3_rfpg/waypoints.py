@@ -28,10 +28,11 @@ RECENT_EPISODES = 10
 TRAINING_GRAPH_EVERY = 500
 # How many edges one batch of imagined rollouts checks for failures
 CROSSING_BATCH = 8_192
-# The reach of a plan as shares of the episode's time limit: a goal further than PLAN_BEYOND of it is planned for,
-# through edges of at most LONGEST_EDGE of it (60 and 40 steps of PointMaze Medium's 600, 20 and 13 of the 8x8 goal
-# lake's 200: docs/research/goal_tasks.md, "The reach of a plan"); the time limit assumed where the env has none
-PLAN_BEYOND, LONGEST_EDGE = 1 / 10, 1 / 15
+# The reach of a plan as shares of the episode's time limit: edges of at most LONGEST_EDGE of it are kept, and a goal
+# further than that, PLAN_BEYOND, is planned for (40 steps of PointMaze Medium's 600, 13 of the 8x8 goal lake's 200:
+# docs/research/goal_tasks.md, "The reach of a plan"); the time limit assumed where the env has none
+LONGEST_EDGE = 1 / 15
+PLAN_BEYOND = LONGEST_EDGE
 DEFAULT_TIME_LIMIT = 600
 
 

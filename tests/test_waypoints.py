@@ -120,14 +120,14 @@ def goal_lake(**kwargs) -> DummyVecEnv:
 
 def test_the_reach_of_a_plan_is_a_share_of_the_time_limit():
     assert time_limit(goal_lake()) == 100
-    # 200 steps per episode on the 8x8 goal lake: goals beyond 20 steps are planned for, through edges of up to 13
+    # 200 steps per episode on the 8x8 goal lake: goals beyond 13 steps are planned for, through edges of up to 13
     lake8 = DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal8x8-v0", goal="random")])
     planner = RFPG("MultiInputPolicy", lake8, waypoints=True).planner
-    assert (planner.min_distance, planner.max_edge) == pytest.approx((20.0, 13.33), abs=0.01)
-    # An env with no registered time limit: PointMaze Medium's 600 steps, 60 and 40
+    assert (planner.min_distance, planner.max_edge) == pytest.approx((13.33, 13.33), abs=0.01)
+    # An env with no registered time limit: PointMaze Medium's 600 steps, 40 and 40
     assert time_limit(DummyVecEnv([lambda: GoalFrozenLakeEnv(goal="random")])) is None
     planner = RFPG("MultiInputPolicy", DummyVecEnv([lambda: GoalFrozenLakeEnv(goal="random")]), waypoints=True).planner
-    assert (planner.min_distance, planner.max_edge) == pytest.approx((60.0, 40.0))
+    assert (planner.min_distance, planner.max_edge) == pytest.approx((40.0, 40.0))
 
 
 def test_waypoints_need_a_goal_task():
@@ -308,7 +308,7 @@ def test_waypoint_nodes_save_and_load_and_the_graph_is_built_again(tmp_path):
     loaded = RFPG.load(tmp_path / "model", env=goal_lake(max_episode_steps=50))
     assert th.equal(loaded.planner.nodes, model.planner.nodes) and loaded.planner.graph is None
     # The thresholds come from the saved model, not from the env (whose time limit is 50)
-    assert loaded.planner.min_distance == model.planner.min_distance == 10.0
+    assert loaded.planner.min_distance == model.planner.min_distance == pytest.approx(100 / 15)
     np.testing.assert_array_equal(loaded.predict(observations, deterministic=True)[0], actions)
     # Built again from the loaded G, not unpickled
     assert loaded.planner.graph is not None and th.equal(loaded.planner.graph.edges, edges)

@@ -4,8 +4,9 @@ without waypoints and with a ``WaypointPlanner`` for several thresholds (the dis
 planned for, and the longest edge kept, in steps). Only the evaluation differs: the same model, nodes and episodes.
 
 The nodes are up to 200 farthest-point samples of the achieved goals of ``--node-episodes`` episodes of each model's
-own deterministic policy with 30 % of its actions uniformly random (from random starts on the lakes); the evaluation
-episodes are env seeds 10,000 on, from the task's own starts. Writes ``--output`` (a Markdown table)::
+own deterministic policy with 30 % of its actions uniformly random (from random starts on the lakes), or with
+``--saved-nodes`` the nodes that each model's planner drew in training and saved, which its evaluations plan on; the
+evaluation episodes are env seeds 10,000 on, from the task's own starts. Writes ``--output`` (a Markdown table)::
 
     python -m benchmarks.studies.waypoint_reach --env PointMaze_Medium-v3 --models runs/*/PointMaze_Medium-v3.zip \\
         --settings 60:60 60:40 60:20 30:30 100:100 --episodes 60 --output benchmarks/results/waypoint_reach_medium.md
@@ -76,6 +77,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--settings", nargs="+", required=True, help="thresholds, 'plan beyond:longest edge' in steps")
     parser.add_argument("--episodes", type=int, default=60, help="evaluation episodes per model and setting")
     parser.add_argument("--node-episodes", type=int, default=10, help="episodes whose states the nodes come from")
+    parser.add_argument("--saved-nodes", action="store_true", help="plan on the nodes that each model saved")
     parser.add_argument("--output", type=Path, required=True)
     args = parser.parse_args(argv)
 
@@ -84,11 +86,15 @@ def main(argv: list[str] | None = None) -> None:
     rows = []
     for path in args.models:
         model = RFPG.load(path, env=make_env(args.env), device="cpu")
-        states = visited_states(model, args.env, args.node_episodes)
+        saved = model._waypoint_nodes if args.saved_nodes else None
+        if args.saved_nodes and saved is None:
+            parser.error(f"{path} saved no waypoint nodes: leave out --saved-nodes")
+        states = None if args.saved_nodes else visited_states(model, args.env, args.node_episodes)
         rates = [success_rate(model, args.env, None, args.episodes)]
         for min_distance, max_edge in settings:
-            planner = WaypointPlanner(model.imagination, max_edge=max_edge, min_distance=min_distance)
-            planner.set_nodes(states)
+            planner = WaypointPlanner(model.imagination, saved, max_edge=max_edge, min_distance=min_distance)
+            if states is not None:
+                planner.set_nodes(states)
             rates.append(success_rate(model, args.env, planner, args.episodes))
         rows.append((path, rates))
         print(path, [f"{100 * rate:.0f}" for rate in rates], flush=True)
@@ -99,7 +105,9 @@ def main(argv: list[str] | None = None) -> None:
         f"# The reach of a plan on {args.env}",
         "",
         f"Written by `python -m benchmarks.studies.waypoint_reach --env {args.env} --settings {' '.join(args.settings)} "
-        f"--episodes {args.episodes} --node-episodes {args.node_episodes}` with {len(args.models)} models. Success "
+        f"--episodes {args.episodes} "
+        + ("--saved-nodes" if args.saved_nodes else f"--node-episodes {args.node_episodes}")
+        + f"` with {len(args.models)} models. Success "
         f"(%) of the deterministic policy over {args.episodes} episodes (env seeds {EVAL_SEED} on), without waypoints "
         f"and with a plan for goals beyond the first number of steps through edges of at most the second; the episodes "
         f"last at most {limit} steps.",
