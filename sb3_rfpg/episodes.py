@@ -6,8 +6,8 @@ The settings that RFPG derives from the length of the env's episodes, where the 
   e^-2 of its value. Below 200 steps it is less than 0.99, so that a target a few steps away stands out from one at
   the far end of the episode.
 - on a goal-conditioned task, ``gamma = d / (d + 1)`` within the same range, with ``d = T / 10``: a goal d steps away
-  is worth gamma^d, and a step towards it gains (1 - gamma) gamma^d, most at this gamma. Beyond d steps a waypoint
-  takes over (``sb3_rfpg.waypoints``), so d is the farthest that G has to tell steps apart.
+  is worth gamma^d, and a step towards it gains (1 - gamma) gamma^d, most at this gamma. Beyond T / 15 steps a waypoint
+  takes over (``sb3_rfpg.waypoints``), so d covers the farthest that G has to tell steps apart.
 - random actions held for at most ``T / 10`` steps on a goal-conditioned task, whose relabelled goals make a target of
   wherever the held actions lead; up to 100 steps elsewhere, where a long hold is what finds a rare target.
 

@@ -51,7 +51,7 @@ class RFPG(OffPolicyAlgorithm):
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
     :param gamma: the discount of eq. 5: a target k steps away is worth gamma^k. None: ``1 - 2 / T`` within
         [0.95, 0.99] for the env's time limit T, 0.99 from 200 steps on or without one; on a goal task
-        ``d / (d + 1)`` for d = T / 10, the farthest goal that A heads for without a waypoint (``sb3_rfpg.episodes``)
+        ``d / (d + 1)`` for d = T / 10, beyond the farthest goal that A heads for without a waypoint (``sb3_rfpg.episodes``)
     :param train_freq: Update the model every ``train_freq`` steps, or a tuple like ``(5, "step")``; the default, one
         gradient step per two env steps, halves the time per env step, and 1 reaches a target in fewer env steps
     :param gradient_steps: How many gradient steps to do after each rollout (``-1``: as many as env steps)
