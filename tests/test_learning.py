@@ -159,7 +159,7 @@ def goal_lake_success(seed: int, n_steps: int = GOAL_LAKE_STEPS, n_episodes: int
 
 def test_learns_the_goal_lake_with_random_goals():
     # The defaults (relabelled goals, waypoints, gamma 0.95 and random actions held up to 10 steps from the time limit of
-    # 100, A-target deployed): seeds 0, 1 and 2 are at 80, 100 and 100 % at 6,000 steps
+    # 100, A-target deployed): seeds 0, 1 and 2 are at 97, 100 and 100 % at 6,000 steps
     assert holds_for_most(lambda seed: goal_lake_success(seed) >= 0.75, GOAL_LAKE_SEEDS)
 
 
@@ -204,7 +204,7 @@ def waypoint_gain(seed: int, n_steps: int) -> tuple[float, float]:
 
 
 def test_waypoints_take_far_goals_around_a_wall():
-    # After 10,000 steps seeds 0, 1 and 2 reach 100, 96 and 100 % of the goals with waypoints, and 54, 52 and 54 %
+    # After 10,000 steps seeds 0, 1 and 2 reach 100, 100 and 98 % of the goals with waypoints, and 52, 58 and 52 %
     # without (A deployed, models trained without waypoints: 54, 50 and 54 %): the goals below the wall are what A-target
     # alone misses
     def ahead(seed: int) -> bool:
@@ -217,7 +217,7 @@ def test_waypoints_take_far_goals_around_a_wall():
 @pytest.mark.slow
 def test_waypoints_of_a_young_value_are_not_ahead():
     # The check above can fail: after 5,000 steps G's distances are not yet the lake's, and the plans gain little or lose.
-    # Seeds 0, 1 and 2 reach 44, 10 and 10 % with waypoints, 34, 34 and 28 % without
+    # Seeds 0, 1 and 2 reach 32, 10 and 10 % with waypoints, 34, 20 and 30 % without
     def ahead(seed: int) -> bool:
         with_plan, without_plan = waypoint_gain(seed, 5_000)
         return with_plan >= without_plan + 0.2
