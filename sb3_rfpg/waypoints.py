@@ -28,11 +28,13 @@ RECENT_EPISODES = 10
 TRAINING_GRAPH_EVERY = 500
 # How many edges one batch of imagined rollouts checks for failures
 CROSSING_BATCH = 8_192
-# The reach of a plan as shares of the episode's time limit: edges of at most LONGEST_EDGE of it are kept, and a goal
-# further than that, PLAN_BEYOND, is planned for (40 steps of PointMaze Medium's 600, 13 of the 8x8 goal lake's 200:
-# docs/research/goal_tasks.md, "The reach of a plan"); the time limit assumed where the env has none
+# The reach of a plan as shares of the episode's time limit: edges of at most LONGEST_EDGE of it are kept, a goal
+# further than that, PLAN_BEYOND, is planned for, and the waypoint is at most FIRST_HOP of it from the state (40, 40 and
+# 20 steps of PointMaze Medium's 600, 13, 13 and 7 of the 8x8 goal lake's 200: docs/research/goal_tasks.md, "The reach
+# of a plan"); the time limit assumed where the env has none
 LONGEST_EDGE = 1 / 15
 PLAN_BEYOND = LONGEST_EDGE
+FIRST_HOP = LONGEST_EDGE / 2
 DEFAULT_TIME_LIMIT = 600
 
 
@@ -112,10 +114,11 @@ class WaypointGraph:
         direct: th.Tensor,
         min_distance: float,
         reached: th.Tensor | None = None,
+        max_hop: float | None = None,
     ) -> Waypoints:
         """
         For each state, the waypoint on the shortest path through the graph to its goal: the node of the path nearest
-        its end that is still within ``max_edge`` steps of the state, or where the state already achieves that node's
+        its end that is still within ``max_hop`` steps of the state, or where the state already achieves that node's
         goal, the first node after it on the path that it does not. None where the goal is within ``min_distance``
         steps, where no path through the graph is shorter than the direct distance, or where the state achieves the
         goal of the path's last node.
@@ -126,10 +129,11 @@ class WaypointGraph:
         :param min_distance: the direct distance, in steps, beyond which a goal is planned for
         :param reached: whether each state already achieves each node's achieved goal (w = 1 there), shape (batch, n);
             None: no node is
+        :param max_hop: the longest step from a state to its waypoint, in steps (None: ``max_edge``)
         """
         n = len(self.distances)
         inf = th.full_like(to_nodes, math.inf)
-        reachable = to_nodes <= self.max_edge
+        reachable = to_nodes <= (self.max_edge if max_hop is None else max_hop)
         first = th.where(reachable, to_nodes, inf)
         last = th.where(from_nodes <= self.max_edge, from_nodes, inf)
         # Every path state -> i -> ... -> j -> goal, and the shortest: its first node i and last node j
@@ -189,6 +193,9 @@ class WaypointPlanner:
     :param max_edge: the longest edge kept, in steps (None: ``LONGEST_EDGE`` of the time limit)
     :param min_distance: the distance to a goal, in steps, beyond which it is planned for (None: ``PLAN_BEYOND`` of the
         time limit)
+    :param max_hop: the longest distance from a state to its waypoint, in steps (None: ``FIRST_HOP`` of the time limit):
+        G's distances from the state, which may be one that no stored state is near (such as a ball pressed against a
+        wall), are trusted less than those between stored states
     :param in_training: also plan the actions that collect the experience (before exploration replaces any), on a graph
         built again every ``TRAINING_GRAPH_EVERY`` updates; False: deterministic actions only, and training is the same
         as without waypoints
@@ -202,6 +209,7 @@ class WaypointPlanner:
         n_nodes: int = 200,
         max_edge: float | None = None,
         min_distance: float | None = None,
+        max_hop: float | None = None,
         in_training: bool = False,
     ):
         assert imagination.policy.goal_layout is not None, "waypoints need a goal-conditioned policy"
@@ -213,6 +221,7 @@ class WaypointPlanner:
         self.episode_steps = limit = DEFAULT_TIME_LIMIT if episode_steps is None else episode_steps
         self.max_edge = LONGEST_EDGE * limit if max_edge is None else max_edge
         self.min_distance = PLAN_BEYOND * limit if min_distance is None else min_distance
+        self.max_hop = FIRST_HOP * limit if max_hop is None else max_hop
         self.in_training = in_training
         self.nodes = None if nodes is None else th.as_tensor(nodes, device=self.policy.device)
         # The nodes as an array, to save with the model (copied once per draw, not at every update)
@@ -374,7 +383,7 @@ class WaypointPlanner:
         # Whether each state achieves each node's goal already (no node is without the env's w)
         reached = None if self.state_quantities is None else (self.state_quantities(towards_nodes) > 0).reshape(batch, n)
         waypoints = graph.next_waypoints(
-            to_nodes.reshape(batch, n), to_goal.reshape(batch, n), direct, self.min_distance, reached
+            to_nodes.reshape(batch, n), to_goal.reshape(batch, n), direct, self.min_distance, reached, self.max_hop
         )
         planned = waypoints.nodes >= 0
         retargeted = observations.clone()

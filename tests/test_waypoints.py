@@ -78,6 +78,11 @@ def test_next_waypoint():
     # Node 2 of the path is within reach too (5 steps): the waypoint is the node nearest the path's end that is
     to_nodes[0, 2] = 5.0
     assert graph.next_waypoints(to_nodes, from_nodes, th.tensor([INF, 4.0]), min_distance=6.0).nodes.tolist() == [2, -1]
+    # ... unless the state's hop to it is longer than max_hop: node 1 at 3 steps, and at a hop of 2 only node 0
+    for max_hop, node in ((4.0, 1), (2.0, 0)):
+        waypoints = graph.next_waypoints(to_nodes, from_nodes, th.tensor([INF, 4.0]), min_distance=6.0, max_hop=max_hop)
+        assert waypoints.nodes.tolist() == [node, -1]
+    assert waypoints.path_lengths[0] == 2.0 + 15.0 + 1.0
     # A goal closer than min_distance is taken directly, though the graph knows a path
     assert graph.next_waypoints(to_nodes, from_nodes, th.tensor([20.0, 4.0]), min_distance=30.0).nodes.tolist() == [-1, -1]
 
@@ -120,14 +125,15 @@ def goal_lake(**kwargs) -> DummyVecEnv:
 
 def test_the_reach_of_a_plan_is_a_share_of_the_time_limit():
     assert time_limit(goal_lake()) == 100
-    # 200 steps per episode on the 8x8 goal lake: goals beyond 13 steps are planned for, through edges of up to 13
+    # 200 steps per episode on the 8x8 goal lake: goals beyond 13 steps are planned for, through edges of up to 13,
+    # towards a waypoint at most 7 steps away
     lake8 = DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal8x8-v0", goal="random")])
     planner = RFPG("MultiInputPolicy", lake8, waypoints=True).planner
-    assert (planner.min_distance, planner.max_edge) == pytest.approx((13.33, 13.33), abs=0.01)
-    # An env with no registered time limit: PointMaze Medium's 600 steps, 40 and 40
+    assert (planner.min_distance, planner.max_edge, planner.max_hop) == pytest.approx((13.33, 13.33, 6.67), abs=0.01)
+    # An env with no registered time limit: PointMaze Medium's 600 steps, 40, 40 and 20
     assert time_limit(DummyVecEnv([lambda: GoalFrozenLakeEnv(goal="random")])) is None
     planner = RFPG("MultiInputPolicy", DummyVecEnv([lambda: GoalFrozenLakeEnv(goal="random")]), waypoints=True).planner
-    assert (planner.min_distance, planner.max_edge) == pytest.approx((40.0, 40.0))
+    assert (planner.min_distance, planner.max_edge, planner.max_hop) == pytest.approx((40.0, 40.0, 20.0))
 
 
 def test_waypoints_need_a_goal_task():
