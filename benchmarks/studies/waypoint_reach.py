@@ -1,7 +1,8 @@
 """
 The reach of a plan: trained goal-conditioned RFPG models of one task, each evaluated with its deterministic policy
 without waypoints and with a ``WaypointPlanner`` for several thresholds (the distance to a goal beyond which it is
-planned for, and the longest edge kept, in steps). Only the evaluation differs: the same model, nodes and episodes.
+planned for, and the longest edge kept, in steps; a third number, where given, is the longest hop from a state to its
+waypoint, otherwise the longest edge). Only the evaluation differs: the same model, nodes and episodes.
 
 The nodes are up to 200 farthest-point samples of the achieved goals of ``--node-episodes`` episodes of each model's
 own deterministic policy with 30 % of its actions uniformly random (from random starts on the lakes), or with
@@ -74,7 +75,9 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", required=True, help="PointMaze_*-v3 or ContinuousFrozenLakeGoal*-v0")
     parser.add_argument("--models", nargs="+", type=Path, required=True, help="saved RFPG models of the task")
-    parser.add_argument("--settings", nargs="+", required=True, help="thresholds, 'plan beyond:longest edge' in steps")
+    parser.add_argument(
+        "--settings", nargs="+", required=True, help="thresholds, 'plan beyond:longest edge[:longest hop]' in steps"
+    )
     parser.add_argument("--episodes", type=int, default=60, help="evaluation episodes per model and setting")
     parser.add_argument("--node-episodes", type=int, default=10, help="episodes whose states the nodes come from")
     parser.add_argument("--saved-nodes", action="store_true", help="plan on the nodes that each model saved")
@@ -91,8 +94,9 @@ def main(argv: list[str] | None = None) -> None:
             parser.error(f"{path} saved no waypoint nodes: leave out --saved-nodes")
         states = None if args.saved_nodes else visited_states(model, args.env, args.node_episodes)
         rates = [success_rate(model, args.env, None, args.episodes)]
-        for min_distance, max_edge in settings:
-            planner = WaypointPlanner(model.imagination, saved, max_edge=max_edge, min_distance=min_distance)
+        for min_distance, max_edge, *hop in settings:
+            max_hop = hop[0] if hop else max_edge
+            planner = WaypointPlanner(model.imagination, saved, max_edge=max_edge, min_distance=min_distance, max_hop=max_hop)
             if states is not None:
                 planner.set_nodes(states)
             rates.append(success_rate(model, args.env, planner, args.episodes))
@@ -100,7 +104,7 @@ def main(argv: list[str] | None = None) -> None:
         print(path, [f"{100 * rate:.0f}" for rate in rates], flush=True)
 
     limit = gym.spec(args.env).max_episode_steps
-    header = " | ".join(f"beyond {a:g}, edges ≤ {b:g}" for a, b in settings)
+    header = " | ".join(f"beyond {a:g}, edges ≤ {b:g}" + (f", hops ≤ {hop[0]:g}" if hop else "") for a, b, *hop in settings)
     lines = [
         f"# The reach of a plan on {args.env}",
         "",
@@ -109,8 +113,8 @@ def main(argv: list[str] | None = None) -> None:
         + ("--saved-nodes" if args.saved_nodes else f"--node-episodes {args.node_episodes}")
         + f"` with {len(args.models)} models. Success "
         f"(%) of the deterministic policy over {args.episodes} episodes (env seeds {EVAL_SEED} on), without waypoints "
-        f"and with a plan for goals beyond the first number of steps through edges of at most the second; the episodes "
-        f"last at most {limit} steps.",
+        f"and with a plan for goals beyond the first number of steps through edges of at most the second (and to a "
+        f"waypoint at most the third away); the episodes last at most {limit} steps.",
         "",
         f"| model | none | {header} |",
         "|---|" + "---|" * (len(settings) + 1),
