@@ -29,12 +29,13 @@ TRAINING_GRAPH_EVERY = 500
 # How many edges one batch of imagined rollouts checks for failures
 CROSSING_BATCH = 8_192
 # The reach of a plan as shares of the episode's time limit: edges of at most LONGEST_EDGE of it are kept, a goal
-# further than that, PLAN_BEYOND, is planned for, and the waypoint is at most FIRST_HOP of it from the state (40, 40 and
-# 20 steps of PointMaze Medium's 600, 13, 13 and 7 of the 8x8 goal lake's 200: docs/research/goal_tasks.md, "The reach
-# of a plan"); the time limit assumed where the env has none
+# further than that, PLAN_BEYOND, is planned for, and the waypoint is at most FIRST_HOP of it from the state, but no
+# nearer than SHORTEST_HOP steps, nor further than the longest edge (40, 40 and 20 steps of PointMaze Medium's 600, 13,
+# 13 and 10 of the 8x8 goal lake's 200, 7, 7 and 7 of the 4x4 goal lake's 100: docs/research/goal_tasks.md, "The
+# reach of a plan" and "The first hop"); the time limit assumed where the env has none
 LONGEST_EDGE = 1 / 15
 PLAN_BEYOND = LONGEST_EDGE
-FIRST_HOP = LONGEST_EDGE / 2
+FIRST_HOP, SHORTEST_HOP = LONGEST_EDGE / 2, 10
 DEFAULT_TIME_LIMIT = 600
 
 
@@ -193,9 +194,9 @@ class WaypointPlanner:
     :param max_edge: the longest edge kept, in steps (None: ``LONGEST_EDGE`` of the time limit)
     :param min_distance: the distance to a goal, in steps, beyond which it is planned for (None: ``PLAN_BEYOND`` of the
         time limit)
-    :param max_hop: the longest distance from a state to its waypoint, in steps (None: ``FIRST_HOP`` of the time limit):
-        G's distances from the state, which may be one that no stored state is near (such as a ball pressed against a
-        wall), are trusted less than those between stored states
+    :param max_hop: the longest distance from a state to its waypoint, in steps (None: ``FIRST_HOP`` of the time limit,
+        within [``SHORTEST_HOP``, ``max_edge``]): G's distances from the state, which may be one that no stored state is
+        near (such as a ball pressed against a wall), are trusted less than those between stored states
     :param in_training: also plan the actions that collect the experience (before exploration replaces any), on a graph
         built again every ``TRAINING_GRAPH_EVERY`` updates; False: deterministic actions only, and training is the same
         as without waypoints
@@ -221,7 +222,7 @@ class WaypointPlanner:
         self.episode_steps = limit = DEFAULT_TIME_LIMIT if episode_steps is None else episode_steps
         self.max_edge = LONGEST_EDGE * limit if max_edge is None else max_edge
         self.min_distance = PLAN_BEYOND * limit if min_distance is None else min_distance
-        self.max_hop = FIRST_HOP * limit if max_hop is None else max_hop
+        self.max_hop = min(max(FIRST_HOP * limit, SHORTEST_HOP), self.max_edge) if max_hop is None else max_hop
         self.in_training = in_training
         self.nodes = None if nodes is None else th.as_tensor(nodes, device=self.policy.device)
         # The nodes as an array, to save with the model (copied once per draw, not at every update)

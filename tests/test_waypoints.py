@@ -126,10 +126,13 @@ def goal_lake(**kwargs) -> DummyVecEnv:
 def test_the_reach_of_a_plan_is_a_share_of_the_time_limit():
     assert time_limit(goal_lake()) == 100
     # 200 steps per episode on the 8x8 goal lake: goals beyond 13 steps are planned for, through edges of up to 13,
-    # towards a waypoint at most 7 steps away
+    # towards a waypoint at most 10 steps away (a thirtieth of the time limit is less); on the 4x4 goal lake's 100 steps
+    # the longest edge, 7 steps, bounds the waypoint too
     lake8 = DummyVecEnv([lambda: gym.make("ContinuousFrozenLakeGoal8x8-v0", goal="random")])
     planner = RFPG("MultiInputPolicy", lake8, waypoints=True).planner
-    assert (planner.min_distance, planner.max_edge, planner.max_hop) == pytest.approx((13.33, 13.33, 6.67), abs=0.01)
+    assert (planner.min_distance, planner.max_edge, planner.max_hop) == pytest.approx((13.33, 13.33, 10.0), abs=0.01)
+    planner = RFPG("MultiInputPolicy", goal_lake(), waypoints=True).planner
+    assert planner.max_hop == planner.max_edge == pytest.approx(100 / 15)
     # An env with no registered time limit: PointMaze Medium's 600 steps, 40, 40 and 20
     assert time_limit(DummyVecEnv([lambda: GoalFrozenLakeEnv(goal="random")])) is None
     planner = RFPG("MultiInputPolicy", DummyVecEnv([lambda: GoalFrozenLakeEnv(goal="random")]), waypoints=True).planner
