@@ -78,7 +78,7 @@ def test_goal_tasks_take_gamma_and_the_holds_from_a_tenth_of_the_episode(capsys)
 def test_goal_tasks_plan_waypoints_in_training_unless_told_not_to(capsys):
     model = RFPG("MultiInputPolicy", "ContinuousFrozenLakeGoal8x8-v0", verbose=1, **TINY)
     assert model.waypoints and model.planner.in_training and model.policy.goal_planner == model.planner.retarget
-    assert "RFPG: waypoints towards goals beyond 20 steps" in capsys.readouterr().out.splitlines()
+    assert "RFPG: waypoints towards goals beyond 13 steps" in capsys.readouterr().out.splitlines()
     plain = RFPG("MultiInputPolicy", GOAL_LAKE, waypoints=False, verbose=1, **TINY)
     assert plain.planner is None and plain.policy.goal_planner is None
     assert "waypoints" not in capsys.readouterr().out

@@ -154,8 +154,8 @@ def line_planner(read_rows: list[int] | None = None, learn_steps: int = 0):
     model.learn(learn_steps)
     planner = model.planner
     layout = model.policy.goal_layout
-    # The thresholds of a 600-step episode: goals beyond 60 steps are planned for, through edges of up to 40
-    planner.min_distance, planner.max_edge = 60.0, 40.0
+    # Thresholds set by hand: goals beyond 60 steps are planned for, through edges and to waypoints of up to 40 steps
+    planner.min_distance, planner.max_edge, planner.max_hop = 60.0, 40.0, 40.0
 
     def steps(observations):
         if read_rows is not None:
