@@ -73,18 +73,19 @@ class HeldRandomActions:
         self,
         actions: np.ndarray,
         buffer_actions: np.ndarray,
-        exploration_rate: float,
+        explore: np.ndarray,
+        random_actions: np.ndarray,
         scale_action: Callable[[np.ndarray], np.ndarray],
     ) -> tuple[np.ndarray, np.ndarray]:
         """
-        The actions of a step with each exploring env's taken by its random action (``sample``).
+        The actions of a step with each exploring env's taken by its random action.
 
         :param actions: the actions to take, in the env's units, shape (n_envs, action_dim)
         :param buffer_actions: the same actions as the replay buffer stores them (scaled to [-1, 1])
+        :param explore: which envs act randomly, and ``random_actions``: their actions, as ``sample`` returns them
         :param scale_action: maps actions in the env's units to the buffer's
         :return: the actions to take and to store
         """
-        explore, random_actions = self.sample(len(actions), exploration_rate)
         if not explore.any():
             return actions, buffer_actions
         explore = explore[:, None]

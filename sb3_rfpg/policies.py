@@ -376,12 +376,32 @@ class RFPGPolicy(BasePolicy):
                 module.half_width[mask] = scale
 
     def set_training_mode(self, mode: bool) -> None:
-        # SB3 sets the mode at every env step and every update; walking the modules of a network that is already in
-        # the mode would cost as much as a small network's forward pass
-        for network in self.trained_networks:
-            if network.training != mode:
-                network.set_training_mode(mode)
+        # SB3 sets the mode at every rollout and every update. nn.Module.train walks each network's tree through
+        # nn.Module.__setattr__, at about the cost of a small network's forward pass; the flags are set instead on a
+        # list of the trained networks' modules, made once, as nn.Module.__init__ sets its own (object.__setattr__)
+        networks = self.trained_networks
+        if any(network.training != mode for network in networks):
+            modules = self._mode_modules(networks)
+            if modules is None:
+                for network in networks:
+                    network.set_training_mode(mode)
+            else:
+                for module in modules:
+                    object.__setattr__(module, "training", mode)
         self.training = mode
+
+    def _mode_modules(self, networks: list[BaseModel]) -> list[nn.Module] | None:
+        """
+        Every module of ``networks``, kept while they are the same networks; None where a module has a ``train()`` of
+        its own, which must then be called.
+        """
+        key = tuple(id(network) for network in networks)
+        if getattr(self, "_mode_modules_key", None) != key:
+            modules = [module for network in networks for module in network.modules()]
+            own_train = any(type(module).train is not nn.Module.train for module in modules)
+            self._mode_modules_list = None if own_train else modules
+            self._mode_modules_key = key
+        return self._mode_modules_list
 
 
 MlpPolicy = RFPGPolicy

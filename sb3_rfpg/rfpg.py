@@ -312,8 +312,19 @@ class RFPG(OffPolicyAlgorithm):
         self, learning_starts: int, action_noise: ActionNoise | None = None, n_envs: int = 1
     ) -> tuple[np.ndarray, np.ndarray]:
         # Algorithm 1 line 6: epsilon-greedy, each random action held for up to random_action_repeat steps
-        action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-        return self._random_actions.replace(action, buffer_action, self.current_exploration_rate, self.policy.scale_action)
+        held = self._random_actions
+        if self.num_timesteps < learning_starts or action_noise is not None or self.policy.goal_planner is not None:
+            # The warm-up's actions and the noise draw numbers of their own, and the waypoints keep a state: A's
+            # action comes first
+            action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+            explore, random_action = held.sample(n_envs, self.current_exploration_rate)
+        else:
+            # A's action is a function of the observation alone: not computed where every env acts at random
+            explore, random_action = held.sample(n_envs, self.current_exploration_rate)
+            if explore.all():
+                return random_action.copy(), self.policy.scale_action(random_action)
+            action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+        return held.replace(action, buffer_action, explore, random_action, self.policy.scale_action)
 
     def _sample_batch(self, batch_size: int) -> "TrainingBatch":
         """

@@ -55,6 +55,20 @@ def test_exploration_rate(exploration_rate):
         assert np.all(actions.min(axis=0) < -0.95) and np.all(actions.max(axis=0) > 0.95)
 
 
+@pytest.mark.parametrize("exploration_rate", [0.0, 1.0])
+def test_action_network_acts_only_where_an_env_does_not_explore(exploration_rate):
+    model = make_model(rescaled_env(), exploration_rate=exploration_rate, learning_starts=0, seed=0)
+    model.num_timesteps, model.current_exploration_rate = 1, exploration_rate
+    model._last_obs = model.env.reset()
+    calls = []
+    predict = model.policy._predict
+    model.policy._predict = lambda *args, **kwargs: calls.append(1) or predict(*args, **kwargs)
+    actions, buffer_actions = model._sample_action(learning_starts=0)
+    # The random action in the env's units [0, 4] and in the buffer's [-1, 1]
+    np.testing.assert_allclose(model.policy.scale_action(actions), buffer_actions)
+    assert len(calls) == (1 if exploration_rate == 0.0 else 0)
+
+
 @pytest.mark.parametrize("random_action_repeat", [1, 5, 100])
 def test_random_action_repeat(random_action_repeat):
     # Temporally-extended epsilon-greedy: a random action is held for min(zeta(2), random_action_repeat) steps

@@ -1,3 +1,4 @@
+import copy
 import warnings
 
 import gymnasium as gym
@@ -141,6 +142,29 @@ def test_training_mode_reaches_every_network():
         assert all(module.training == mode for network in networks for module in network.modules())
     # The targets stay in eval mode
     assert not any(module.training for module in model.actor_target.modules())
+
+
+class RecordsTrain(nn.Module):
+    def __init__(self) -> None:
+        super().__init__()
+        self.modes: list[bool] = []
+
+    def train(self, mode: bool = True) -> "RecordsTrain":
+        self.modes.append(mode)
+        return super().train(mode)
+
+
+def test_training_mode_calls_a_modules_own_train():
+    model = make_model(seed=0)
+    model.policy.set_training_mode(False)
+    # A new network in the policy, one of whose modules has a train() of its own
+    predictor = copy.deepcopy(model.policy.predictor)
+    predictor.add_module("recorder", RecordsTrain())
+    model.policy.predictor = predictor
+    model.policy.set_training_mode(True)
+    model.policy.set_training_mode(False)
+    assert predictor.recorder.modes == [True, False]
+    assert not any(module.training for module in predictor.modules())
 
 
 def test_fused_adam_by_default(tmp_path):
