@@ -133,6 +133,12 @@ class GoalStateQuantityReplayBuffer(StateQuantityReplayBuffer):
         """Whether the buffer relabels goals: then every complete episode holds target transitions."""
         return self.n_sampled_goal > 0
 
+    @property
+    def has_complete_episode(self) -> bool:
+        """Whether a complete episode is stored: the last that an env completed, read at its last transition."""
+        last = (self._current_ep_start - 1) % self.buffer_size
+        return bool((self.ep_length[last, np.arange(self.n_envs)] > 0).any())
+
     def add(  # type: ignore[override]
         self,
         obs: dict[str, np.ndarray],

@@ -46,7 +46,8 @@ class RFPG(OffPolicyAlgorithm):
     :param env: The environment to learn from (if registered in Gym, can be str); it reports ``info["state_quantity"]``
     :param learning_rate: learning rate of the Adam optimizers of A, G and P, or a schedule of the progress remaining
     :param buffer_size: size of the replay buffer (the paper's experience pool R)
-    :param learning_starts: how many steps of uniformly random actions to collect before learning starts
+    :param learning_starts: how many steps of uniformly random actions to collect before learning starts; on a
+        goal-conditioned task learning also waits for the first complete episode
     :param batch_size: Minibatch size n of each gradient update (Algorithm 1, line 8)
     :param tau: the soft update coefficient of A-target and G-target (Algorithm 1, line 12)
     :param gamma: the discount of eq. 5: a target k steps away is worth gamma^k. None: ``1 - 2 / T`` within
@@ -401,6 +402,10 @@ class RFPG(OffPolicyAlgorithm):
             self._waypoint_nodes = self.planner.update(self.replay_buffer, self._vec_normalize_env)  # type: ignore[arg-type]
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        if isinstance(self.replay_buffer, GoalStateQuantityReplayBuffer) and not self.replay_buffer.has_complete_episode:
+            # Goals are relabelled within complete episodes: the gradient steps wait for the first one to end (an
+            # episode longer than learning_starts, or a model loaded without its replay buffer)
+            return
         # Switch to train mode (this affects batch norm / dropout)
         self.policy.set_training_mode(True)
         self._update_learning_rate([network.optimizer for network in self.policy.trained_networks])

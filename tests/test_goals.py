@@ -185,6 +185,36 @@ def test_overwritten_episodes_are_removed_whole():
     np.testing.assert_array_equal(buffer.ep_length[:, 0], [0, 0, 0])
 
 
+def test_buffer_knows_whether_a_complete_episode_is_stored():
+    env = goal_env()
+    buffer = GoalStateQuantityReplayBuffer(3, env.observation_space, env.action_space, env=env, device="cpu")
+    assert not buffer.has_complete_episode
+    add_step(buffer, done=False)
+    assert not buffer.has_complete_episode
+    add_step(buffer, done=True)
+    assert buffer.has_complete_episode
+    # The new episode overwrites the first position of the complete one, which goes whole
+    add_step(buffer, done=False)
+    add_step(buffer, done=False)
+    assert not buffer.has_complete_episode
+
+
+def test_goal_model_trains_once_an_episode_is_complete(tmp_path):
+    # Episodes of 50 steps, longer than learning_starts: no gradient step, and no error, before the first one ends
+    model = RFPG("MultiInputPolicy", goal_env(start="random"), seed=0, **{**TINY, "learning_starts": 10})
+    model.learn(30)
+    assert model._n_updates == 0
+    model.learn(120, reset_num_timesteps=False)
+    assert model._n_updates > 0
+    # Loaded without its replay buffer, a model goes on learning, from the first episode of its new buffer
+    model.save(tmp_path / "goal")
+    loaded = RFPG.load(tmp_path / "goal", env=goal_env(start="random"))
+    loaded.learn(30, reset_num_timesteps=False)
+    assert loaded._n_updates == model._n_updates
+    loaded.learn(120, reset_num_timesteps=False)
+    assert loaded._n_updates > model._n_updates
+
+
 def hand_set_goal_model(imagined_goal_w: bool) -> RFPG:
     """RFPG on the goal lake whose P moves the position one cell right per step and never predicts an end."""
     algorithm = with_readings(imagined_goal_w=imagined_goal_w)
