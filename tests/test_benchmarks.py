@@ -492,6 +492,16 @@ def test_model_error_pieces():
     assert predictor.delta_scale is not None and not th.equal(predictor.delta_scale, th.ones(8))
 
 
+def test_delta_scales_are_the_spread_of_p_s_own_targets():
+    # The lake's two positions change alike; the goal lake's desired goal does not change at all
+    from benchmarks.studies.delta_scales import STILL, change_scales
+
+    lake = change_scales("ContinuousFrozenLake-v0", {"start": "random"}, None, steps=300, seed=0)
+    assert lake.shape == (2,) and (lake > STILL).all() and lake.max() / lake.min() < 2
+    goal_lake = change_scales("ContinuousFrozenLakeGoal-v0", {"start": "random"}, None, steps=300, seed=0)
+    assert goal_lake.shape == (6,) and (goal_lake[:4] > STILL).all() and (goal_lake[4:] <= STILL).all()
+
+
 def model_deploys_target(folder) -> bool:
     return bool(RFPG.load(folder / "model.zip").policy.predict_with_target)
 
