@@ -339,7 +339,8 @@ class RFPGPolicy(BasePolicy):
         n_frequencies = self.features_extractor_kwargs.get("n_frequencies", 4)
         fourier = self.features_extractor_class is FourierFeaturesExtractor and n_frequencies > 0
         if self.observation_bounds is not None:
-            parts = [f"{n_bounded} coordinates standardised by VecNormalize, clipped to {self.observation_bounds}"]
+            low, high = self.observation_bounds
+            parts = [f"{n_bounded} coordinates standardised by VecNormalize, clipped to [{low}, {high}]"]
         else:
             parts = [f"{n_bounded} coordinates with finite bounds mapped to [-1, 1]"] if n_bounded else []
         if fourier and n_bounded:

@@ -75,7 +75,7 @@ def test_vec_normalize_observations_get_no_fourier_features(capsys):
     model = make_model(env, verbose=1)
     assert model.actor.features_extractor.features_dim == 2
     assert model.observation_statistics is None
-    assert "2 coordinates standardised by VecNormalize, clipped to (-10.0, 10.0)" in capsys.readouterr().out
+    assert "2 coordinates standardised by VecNormalize, clipped to [-10.0, 10.0]" in capsys.readouterr().out
     # An explicit choice stands
     model = make_model(env, policy_kwargs=dict(net_arch=[16], features_extractor_kwargs=dict(n_frequencies=2)))
     assert model.actor.features_extractor.features_dim == 2 * 5
