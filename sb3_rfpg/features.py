@@ -11,6 +11,8 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
+# The widest half-width of a coordinate's bounds that the networks map by; beyond it the coordinate counts as unbounded
+WIDEST_BOUND = 1e6
 
 
 def is_goal_space(observation_space: spaces.Space) -> bool:
@@ -108,15 +110,21 @@ def check_observation_space(observation_space: spaces.Space) -> None:
 
 
 def bounded_coordinates(observation_space: spaces.Box) -> np.ndarray:
-    """Whether each coordinate of the flat observation has finite bounds, ``low < high``, shape (obs_dim,)."""
+    """
+    Whether each coordinate of the flat observation has finite bounds, ``low < high``, at most ``WIDEST_BOUND`` from
+    their centre, shape (obs_dim,). Wider bounds are an env's stand-in for none (float32's largest value, 1e10):
+    mapped by them, the observations would all be near 0.
+    """
     low = np.asarray(observation_space.low, dtype=np.float64).ravel()
     high = np.asarray(observation_space.high, dtype=np.float64).ravel()
-    return np.isfinite(low) & np.isfinite(high) & (high > low)
+    finite = np.isfinite(low) & np.isfinite(high) & (high > low)
+    with np.errstate(invalid="ignore", over="ignore"):
+        return finite & ((high - low) / 2.0 <= WIDEST_BOUND)
 
 
 def box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     """
-    Centre and half-width of each observation coordinate; (0, 1) where a bound is infinite, until
+    Centre and half-width of each observation coordinate; (0, 1) where it is unbounded (``bounded_coordinates``), until
     ``RFPGPolicy.standardize_unbounded`` sets them from the observations' statistics.
     """
     low = np.asarray(observation_space.low, dtype=np.float64).ravel()

@@ -346,7 +346,7 @@ class RFPGPolicy(BasePolicy):
         if fourier and n_bounded:
             parts[-1] += f" with Fourier features ({n_frequencies} octaves)"
         if n_unbounded:
-            parts.append(f"{n_unbounded} with an infinite bound standardised by the running statistics of the observations")
+            parts.append(f"{n_unbounded} unbounded standardised by the running statistics of the observations")
         return "observations: " + "; ".join(parts)
 
     @th.no_grad()

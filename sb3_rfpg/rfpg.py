@@ -38,7 +38,8 @@ class RFPG(OffPolicyAlgorithm):
     RFPG reads no reward: the env reports the state quantity w of eq. 3 in ``info["state_quantity"]`` (+1 target,
     -1 failure, 0 otherwise). The prediction network P(s, a) -> s' learns eq. 7, the state-value network G(s) eq. 5 and
     6, and the action network A(s) maximises G(P(s, A(s))) (eq. 4); A and G have soft-updated targets. Coordinates of
-    the observation with an infinite bound are standardised by running statistics, the others mapped by their bounds.
+    the observation with an infinite bound (or one beyond 1e6) are standardised by running statistics, the others mapped
+    by their bounds.
     The readings of the paper that RFPG always makes are class attributes. ``docs/algorithm.md`` maps each equation and
     line of Algorithm 1 to the code, with the measurement behind each default.
 

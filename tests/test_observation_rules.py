@@ -18,6 +18,11 @@ CARTPOLE = "RewardFreeCartPoleContinuous-v1"
 def test_bounded_coordinates():
     space = spaces.Box(np.array([0.0, -np.inf, -1.0, 2.0], np.float32), np.array([1.0, 0.0, np.inf, 2.0], np.float32))
     assert bounded_coordinates(space).tolist() == [True, False, False, False]
+    # Bounds that stand in for none, as float32's largest value, count as none, as do all beyond a half-width of 1e6
+    largest = np.finfo(np.float32).max
+    low, high = np.array([-largest, -1e10, -1e6, 0.0], np.float32), np.array([largest, 1e10, 1e6, 1e7 + 1], np.float32)
+    space = spaces.Box(low, high, dtype=np.float32)
+    assert bounded_coordinates(space).tolist() == [False, False, True, False]
 
 
 def test_bounded_observations_keep_their_bounds_and_fourier_features(capsys):
@@ -34,7 +39,7 @@ def test_bounded_observations_keep_their_bounds_and_fourier_features(capsys):
 def test_unbounded_coordinates_are_standardised_by_running_statistics(capsys):
     model = make_model(CARTPOLE, verbose=1, seed=0)
     out = capsys.readouterr().out
-    assert "2 with an infinite bound standardised by the running statistics of the observations" in out
+    assert "2 unbounded standardised by the running statistics of the observations" in out
     assert model.policy.unbounded.tolist() == [False, True, False, True]
     model.learn(200)
     statistics = model.observation_statistics
