@@ -95,7 +95,8 @@ def settings_from_time_limit(
         picked.append(f"gamma {gamma:.3f}")
     if random_action_repeat is None:
         random_action_repeat = longest_hold_for(limit, goal_task)
-        picked.append(f"random actions held up to {random_action_repeat} steps")
+        held = "not held (plain epsilon-greedy)" if random_action_repeat == 1 else f"held up to {random_action_repeat} steps"
+        picked.append(f"random actions {held}")
     derived = None
     if picked:
         derived = f"{'time limit ' + str(limit) if limit is not None else 'no time limit'}: {', '.join(picked)}"

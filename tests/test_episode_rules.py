@@ -73,6 +73,10 @@ def test_goal_tasks_take_gamma_and_the_holds_from_a_tenth_of_the_episode(capsys)
     # The value targets and the planner's distances read the same gamma
     assert model.gamma == model.imagination.gamma == model.planner.gamma == pytest.approx(20 / 21)
     assert model.random_action_repeat == 20
+    # A time limit under 20 steps leaves no hold: plain epsilon-greedy, and the line says so
+    RFPG("MultiInputPolicy", make_vec_env(GOAL_LAKE, env_kwargs=dict(max_episode_steps=10)), verbose=1, **TINY)
+    line = "RFPG: time limit 10: gamma 0.950, random actions not held (plain epsilon-greedy)"
+    assert line in capsys.readouterr().out.splitlines()
 
 
 def test_goal_tasks_plan_waypoints_in_training_unless_told_not_to(capsys):
