@@ -157,14 +157,7 @@ def add_step(buffer, done: bool) -> None:
 def test_running_episodes_are_not_sampled():
     env = goal_env()
     buffer = GoalStateQuantityReplayBuffer(10, env.observation_space, env.action_space, env=env, device="cpu")
-    buffer.add(
-        observation((0.5, 0.5)),
-        observation((1.5, 0.5)),
-        np.zeros((1, 2)),
-        np.zeros(1),
-        np.array([False]),
-        [{"state_quantity": 0}],
-    )
+    add_step(buffer, done=False)
     with pytest.raises(RuntimeError, match="learning_starts"):
         buffer.sample(4)
 
@@ -173,14 +166,7 @@ def test_overwritten_episodes_are_removed_whole():
     env = goal_env()
     buffer = GoalStateQuantityReplayBuffer(3, env.observation_space, env.action_space, env=env, device="cpu")
     for done in (False, True, False, False):
-        buffer.add(
-            observation((0.5, 0.5)),
-            observation((1.5, 0.5)),
-            np.zeros((1, 2)),
-            np.zeros(1),
-            np.array([done]),
-            [{"state_quantity": 0}],
-        )
+        add_step(buffer, done)
     # The first episode (positions 0 and 1) lost position 0 to the new episode, which still runs: nothing is complete
     np.testing.assert_array_equal(buffer.ep_length[:, 0], [0, 0, 0])
 
