@@ -53,6 +53,25 @@ def test_suite_commands_evaluate_from_the_fixed_start(tmp_path):
     assert {(run.n_timesteps, run.eval_freq) for run in quick} == {(2000, 200)}
 
 
+def test_random_goal_maps_are_unseen_goal_lakes(tmp_path):
+    # Each task is the 8x8 goal lake with random goals on a map of its own, trained and evaluated on that map
+    import sb3_rfpg_envs  # noqa: F401  (registers the environments)
+    from benchmarks.suite.registry import RANDOM_GOAL_MAPS, TASKS
+
+    maps = set()
+    for name, task in RANDOM_GOAL_MAPS.items():
+        assert TASKS[name] == task
+        env = gym.make(task.env_id, **task.env_kwargs).unwrapped
+        assert env.goal == "random" and env.desc.shape == (8, 8)
+        maps.add(env.desc.tobytes())
+    assert len(maps) == len(RANDOM_GOAL_MAPS)
+    (run,) = [run for run in suite.plan(suite.SUITES["random_goal_maps"]) if run.env_id == "RandomGoalLake8x8-map3"]
+    command = run.command(tmp_path)
+    training, evaluation = command.index("--env-kwargs"), command.index("--eval-env-kwargs")
+    assert "map_seed:3" in command[training:evaluation] and "start:'random'" in command[training:evaluation]
+    assert "map_seed:3" in command[evaluation:] and "start:'fixed'" in command[evaluation:]
+
+
 def test_suite_resume_marker(tmp_path):
     run = suite.plan(suite.SUITES["smoke"])[0]
     assert not suite.is_done(run, tmp_path)

@@ -68,12 +68,20 @@ SMOKE_LAKE = "RandomLake4x4-map0-speed0.5"
 # Goal-conditioned tasks: the 4x4 goal lake with a new random goal (a frozen cell) in every episode, and
 # Gymnasium-Robotics' FetchReach and PointMaze (a new start and goal cell in every episode; the episode ends at the goal)
 RANDOM_GOAL_LAKE, RANDOM_GOAL_LAKE8 = "RandomGoalLake4x4", "RandomGoalLake8x8"
+# The 8x8 goal lake with random goals on unseen maps: generate_random_map lakes (p = 0.8), in no config and in no test
+RANDOM_GOAL_MAPS = {
+    f"RandomGoalLake8x8-map{map_seed}": Task(
+        GOAL_LAKES[LAKE8], {"goal": "random", "map_name": None, "size": 8, "map_seed": map_seed}
+    )
+    for map_seed in range(5)
+}
 POINT_MAZE_UMAZE, POINT_MAZE_MEDIUM = "PointMazeUMaze", "PointMazeMedium"
 TASKS: dict[str, Task] = {
     **RANDOM_LAKES,
     SMOKE_LAKE: random_lake(4, 0, 0.5),
     RANDOM_GOAL_LAKE: Task("ContinuousFrozenLakeGoal-v0", {"goal": "random"}),
     RANDOM_GOAL_LAKE8: Task("ContinuousFrozenLakeGoal8x8-v0", {"goal": "random"}),
+    **RANDOM_GOAL_MAPS,
     POINT_MAZE_UMAZE: Task("PointMaze_UMaze-v3", {"continuing_task": False}),
     POINT_MAZE_MEDIUM: Task("PointMaze_Medium-v3", {"continuing_task": False}),
 }
@@ -462,6 +470,15 @@ SUITES = {
         (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8),
         (0, 1, 2, 3, 4),
         {env_id: GOAL_TASK_STEPS[env_id] for env_id in (POINT_MAZE_MEDIUM, RANDOM_GOAL_LAKE8)},
+        n_evaluations=10,
+        eval_episodes=30,
+    ),
+    # The 8x8 goal lake's protocol on unseen maps: RFPG's defaults, one seed per map, as the random_lakes suite
+    "random_goal_maps": Suite(
+        ("rfpg_defaults",),
+        tuple(RANDOM_GOAL_MAPS),
+        (0,),
+        {name: GOAL_TASK_STEPS[RANDOM_GOAL_LAKE8] for name in RANDOM_GOAL_MAPS},
         n_evaluations=10,
         eval_episodes=30,
     ),
