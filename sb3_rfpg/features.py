@@ -117,9 +117,9 @@ def bounded_coordinates(observation_space: spaces.Box) -> np.ndarray:
     """
     low = np.asarray(observation_space.low, dtype=np.float64).ravel()
     high = np.asarray(observation_space.high, dtype=np.float64).ravel()
-    finite = np.isfinite(low) & np.isfinite(high) & (high > low)
-    with np.errstate(invalid="ignore", over="ignore"):
-        return finite & ((high - low) / 2.0 <= WIDEST_BOUND)
+    # An infinite bound gives an infinite (or, for two, an undefined) half-width, which fails the comparison
+    with np.errstate(invalid="ignore"):
+        return (high > low) & ((high - low) / 2.0 <= WIDEST_BOUND)
 
 
 def box_bounds(observation_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
