@@ -5,7 +5,8 @@ The baselines are SB3's DDPG, TD3 and SAC, sb3-contrib's TQC and CrossQ, and SAC
 the same networks (``net_arch=[64, 64]``) and batch size (256), and its own defaults otherwise (``gradient_steps=1``
 and ``train_freq=1``, one gradient step per env step, for the baselines; ``train_freq=2``, one per two env steps, for
 RFPG; unless a row says otherwise), on the 4x4 lake (its goal-conditioned variant for HER and for relabelled goals, as
-the suites' configs) from random starts, with one torch thread. After a warm-up of random steps that fills the replay
+the suites' configs) from random starts, or on a goal task of its own (``--env FetchReach-v4``, where RFPG reads w
+from ``GoalStateQuantityWrapper``), with one torch thread. After a warm-up of random steps that fills the replay
 buffer (``learning_starts``), each round times, for every algorithm in turn:
 
 - an env step: ``learn()`` over ``--env-steps`` steps, each an action, an env step and its share of the gradient steps;
@@ -20,6 +21,8 @@ median over rounds and the ratios RFPG / other (``--reference``: another row / o
     python -m benchmarks.speed --rounds 3 --env-steps 1000 --gradient-steps 1000 --decisions 200
     python -m benchmarks.speed --algos 'RFPG (relabelled goals)' "RFPG (relabelled goals, FetchReach's settings)" \\
         'SAC + HER' 'TQC + HER' --reference 'RFPG (relabelled goals)' --output benchmarks/results/speed_goals.md
+    python -m benchmarks.speed --env FetchReach-v4 --algos 'RFPG (relabelled goals)' 'SAC + HER' 'TQC + HER' \\
+        --reference 'RFPG (relabelled goals)' --output benchmarks/results/speed_fetch_reach.md
     python -m benchmarks.speed --algos 'RFPG' 'RFPG (novelty_coef=1)' 'RFPG (novelty_coef=1, disagreement)' 'DDPG' \\
         --output benchmarks/results/speed_novelty.md
 """
@@ -33,16 +36,18 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch as th
+from gymnasium import spaces
 from sb3_contrib import TQC, CrossQ
 from stable_baselines3 import DDPG, SAC, TD3, HerReplayBuffer
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 import sb3_rfpg_envs  # noqa: F401  (registers the environments)
+from benchmarks import zoo  # noqa: F401  (registers Gymnasium-Robotics' goal tasks)
 from benchmarks.readings import AblatedRFPG
 from benchmarks.studies.ablation import variant_kwargs
 from benchmarks.suite.registry import GOAL_LAKES
-from sb3_rfpg import RFPG
+from sb3_rfpg import RFPG, GoalStateQuantityWrapper
 from sb3_rfpg.features import BoxNormalizeExtractor
 from sb3_rfpg.novelty import NoveltyRFPG
 
@@ -112,14 +117,29 @@ BATCH_SIZE = 256
 DECISIONS = 200
 
 
+def make_env(env_id: str, goal_env: bool, reward_free: bool) -> gym.Env:
+    """
+    A row's env: on a lake from random starts, its goal-conditioned variant for a row with goals; any other task as it
+    is for every row, with w within its own success distance of the goal (``GoalStateQuantityWrapper``) for RFPG on a
+    goal task of its own (FetchReach-v4).
+    """
+    if env_id in GOAL_LAKES:
+        return gym.make(GOAL_LAKES[env_id] if goal_env else env_id, start="random")
+    env = gym.make(env_id)
+    if reward_free and isinstance(env.observation_space, spaces.Dict):
+        env = GoalStateQuantityWrapper(env)
+    return env
+
+
 def make_model(name: str, env_id: str, learning_starts: int, seed: int) -> OffPolicyAlgorithm:
     algorithm, kwargs = ALGOS[name]
     kwargs = dict(kwargs)
     policy_kwargs = {"net_arch": [64, 64], **kwargs.pop("policy_kwargs", {})}
     goal_env = kwargs.pop("goal_env", False) or kwargs.get("replay_buffer_class") is HerReplayBuffer
+    env = make_env(env_id, goal_env, issubclass(algorithm, RFPG))
     return algorithm(
-        "MultiInputPolicy" if goal_env else "MlpPolicy",
-        gym.make(GOAL_LAKES[env_id] if goal_env else env_id, start="random"),
+        "MultiInputPolicy" if isinstance(env.observation_space, spaces.Dict) else "MlpPolicy",
+        env,
         learning_starts=learning_starts,
         batch_size=BATCH_SIZE,
         policy_kwargs=policy_kwargs,
@@ -234,21 +254,25 @@ def main(argv: list[str] | None = None) -> None:
     load_before = os.getloadavg()[0]
     timings = measure(args.env, args.rounds, args.env_steps, args.gradient_steps, args.warmup, args.algos, args.decisions)
     load_after = os.getloadavg()[0]
-    algos = "" if args.algos == list(ALGOS) else " --algos " + " ".join(f"'{name}'" for name in args.algos)
+    algos = "" if args.env == parser.get_default("env") else f" --env {args.env}"
+    if args.algos != list(ALGOS):
+        algos += " --algos " + " ".join(f"'{name}'" for name in args.algos)
     if args.reference != parser.get_default("reference"):
         algos += f" --reference '{args.reference}'"
     if args.output != parser.get_default("output"):
         algos += f" --output {args.output}"
+    lake = args.env in GOAL_LAKES
+    where = f"{args.env} from random starts" if lake else args.env
+    goal_rows = "; the rows with HER and with relabelled goals on the goal-conditioned lake" if lake else ""
     lines = [
         "# Speed: RFPG against the baselines",
         "",
         f"Written by `python -m benchmarks.speed --rounds {args.rounds} --env-steps {args.env_steps} "
         f"--gradient-steps {args.gradient_steps} --decisions {args.decisions}{algos}`, all in one process, one torch "
-        f"thread, {args.env} from random starts, "
+        f"thread, {where}, "
         f"`net_arch=[64, 64]`, batch size {BATCH_SIZE}, `gradient_steps=1` and each algorithm's default `train_freq` "
-        f"(1 for the baselines', 2 for RFPG's) unless a row says otherwise, after {args.warmup} random warm-up steps; "
-        "the rows with HER and with relabelled goals on the goal-conditioned lake. "
-        f"Median over {args.rounds} interleaved rounds; {os.cpu_count()} CPU cores "
+        f"(1 for the baselines', 2 for RFPG's) unless a row says otherwise, after {args.warmup} random warm-up steps"
+        f"{goal_rows}. Median over {args.rounds} interleaved rounds; {os.cpu_count()} CPU cores "
         f"({platform.machine()}), load average {load_before:.1f} before and {load_after:.1f} after; torch {th.__version__}.",
         "",
         "An env step is one step of `learn()`: an action, the env step and its share of the gradient steps (one with "

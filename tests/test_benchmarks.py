@@ -16,7 +16,7 @@ from benchmarks.goal_envs import IsSuccessInfoWrapper
 from benchmarks.studies import deployed_target, planner, stalls
 from benchmarks.suite.plots import plot_training_success
 from benchmarks.suite.results import MEASURES
-from sb3_rfpg import RFPG
+from sb3_rfpg import RFPG, GoalStateQuantityWrapper
 
 matplotlib.use("Agg")
 
@@ -65,7 +65,7 @@ def test_random_goal_maps_are_unseen_goal_lakes(tmp_path):
         assert env.goal == "random" and env.desc.shape == (8, 8)
         maps.add(env.desc.tobytes())
     assert len(maps) == len(RANDOM_GOAL_MAPS)
-    (run,) = [run for run in suite.plan(suite.SUITES["random_goal_maps"]) if run.env_id == "RandomGoalLake8x8-map3"]
+    run = next(run for run in suite.plan(suite.SUITES["random_goal_maps"]) if run.env_id == "RandomGoalLake8x8-map3")
     command = run.command(tmp_path)
     training, evaluation = command.index("--env-kwargs"), command.index("--eval-env-kwargs")
     assert "map_seed:3" in command[training:evaluation] and "start:'random'" in command[training:evaluation]
@@ -156,6 +156,20 @@ def test_speed(tmp_path):
     assert "| TD3 |" not in table
     # Every row times its decisions; the one that plans, also the build of its waypoint graph
     assert "| ms per decision |" in table and table.count("| RFPG (relabelled goals) |") == 2
+
+
+def test_speed_on_a_goal_task_of_its_own(tmp_path):
+    # On FetchReach every row trains on the task itself; RFPG reads w from GoalStateQuantityWrapper, SAC the reward
+    pytest.importorskip("gymnasium_robotics")
+    rfpg = speed.make_model("RFPG (relabelled goals)", suite.FETCH_REACH, 100, 0)
+    sac = speed.make_model("SAC + HER", suite.FETCH_REACH, 100, 0)
+    assert rfpg.env.env_is_wrapped(GoalStateQuantityWrapper) == [True]
+    assert sac.env.env_is_wrapped(GoalStateQuantityWrapper) == [False]
+    output = tmp_path / "speed.md"
+    arguments = ["--rounds", "1", "--env-steps", "10", "--gradient-steps", "5", "--decisions", "2", "--warmup", "100"]
+    speed.main(["--env", suite.FETCH_REACH, *arguments, "--algos", "RFPG (relabelled goals)", "--output", str(output)])
+    header = output.read_text().splitlines()[2]
+    assert f"--env {suite.FETCH_REACH} --algos" in header and f"thread, {suite.FETCH_REACH}, " in header
 
 
 @pytest.mark.slow
