@@ -173,6 +173,11 @@ ALGORITHMS = {
     "rfpg_defaults_target_deployed": Algorithm(
         "RFPG (defaults, A-target always deployed)", "rfpg", "rfpg_defaults", {"predict_with_target": "True"}
     ),
+    # The defaults with P's changes in units of their standard deviations (the lander's tuned config has it, with two
+    # more settings)
+    "rfpg_defaults_standardized": Algorithm(
+        "RFPG (defaults, standardised changes)", "rfpg", "rfpg_defaults", {"policy_kwargs": "dict(standardize_deltas=True)"}
+    ),
     # The defaults without waypoints towards far goals (sb3_rfpg.waypoints), with them at evaluation only (training acts
     # as without them), and with gamma from the whole time limit on a goal task, as on the others
     "rfpg_no_waypoints": Algorithm("RFPG (defaults, no waypoints)", "rfpg", "rfpg_defaults", {"waypoints": "False"}),
@@ -435,7 +440,7 @@ SUITES = {
         eval_episodes=10,
     ),
     "defaults_lunar": Suite(
-        ("rfpg_defaults", "rfpg", "ddpg_env", "sac_env", "tqc_env"),
+        ("rfpg_defaults", "rfpg_defaults_standardized", "rfpg", "ddpg_env", "sac_env", "tqc_env"),
         (LUNAR_LANDER,),
         (0, 1, 2, 3, 4),
         {LUNAR_LANDER: 100_000},
@@ -473,11 +478,11 @@ SUITES = {
         n_evaluations=10,
         eval_episodes=30,
     ),
-    # The 8x8 goal lake's protocol on unseen maps: RFPG's defaults, one seed per map, as the random_lakes suite
+    # The 8x8 goal lake's protocol on unseen maps: RFPG's defaults, 5 seeds per map
     "random_goal_maps": Suite(
         ("rfpg_defaults",),
         tuple(RANDOM_GOAL_MAPS),
-        (0,),
+        (0, 1, 2, 3, 4),
         {name: GOAL_TASK_STEPS[RANDOM_GOAL_LAKE8] for name in RANDOM_GOAL_MAPS},
         n_evaluations=10,
         eval_episodes=30,
