@@ -373,13 +373,16 @@ class WaypointPlanner:
         if self.nodes is None or not (deterministic or self.in_training):
             return observations
         graph = self.current_graph() if deterministic else self.training_graph()
+        direct = self.steps(observations)
+        if not (direct > self.min_distance).any():
+            # Every goal is near: no plan, nor the steps to and from the nodes that one reads
+            return observations.clone()
         batch, n = len(observations), len(self.nodes)
         goals = self.nodes[:, self.layout.achieved]
         # Each state towards every node's achieved goal, and every node's state towards each state's goal
         towards_nodes = observations.repeat_interleave(n, dim=0)
         towards_nodes[:, self.layout.desired] = goals.repeat(batch, 1)
-        steps = self.steps(th.cat([observations, towards_nodes]))
-        direct, to_nodes = steps[:batch], steps[batch:]
+        to_nodes = self.steps(towards_nodes)
         to_goal = self.goal_steps(observations[:, self.layout.desired])
         # Whether each state achieves each node's goal already (no node is without the env's w)
         reached = None if self.state_quantities is None else (self.state_quantities(towards_nodes) > 0).reshape(batch, n)

@@ -191,24 +191,36 @@ def test_the_distances_to_an_episode_goal_are_read_once():
     model, planner, layout = line_planner(read_rows, learn_steps=200)
     observations = th.tensor([[0.0, 0.0, 0.0, 0.0, 10.0, 0.0]])
     planner.retarget(observations)
-    # The state, the state towards each of the 11 nodes, each node towards the goal; the graph's 121 pairs
-    assert sorted(read_rows) == [11, 12, 121]
+    # The graph's 121 pairs; the state, the state towards each of the 11 nodes, each node towards the goal
+    assert read_rows == [121, 1, 11, 11]
     # Later in the episode: the same goal from another state, and the same plan as from scratch
     read_rows.clear()
     moved = observations.clone()
     moved[0, :4] = th.tensor([1.0, 0.0, 1.0, 0.0])
     retargeted = planner.retarget(moved)
-    assert read_rows == [12]
+    assert read_rows == [1, 11]
     # A new goal, and G changed, read the nodes' distances again
     read_rows.clear()
     other_goal = moved.clone()
     other_goal[0, layout.desired] = th.tensor([9.0, 0.0])
     planner.retarget(other_goal)
-    assert read_rows == [12, 11]
+    assert read_rows == [1, 11, 11]
     read_rows.clear()
     planner.update(model.replay_buffer)
     assert th.equal(planner.retarget(moved), retargeted)
-    assert sorted(read_rows) == [11, 12, 121]
+    assert read_rows == [121, 1, 11, 11]
+
+
+def test_near_goals_read_only_their_own_distance():
+    read_rows = []
+    _, planner, _ = line_planner(read_rows)
+    planner.current_graph()
+    read_rows.clear()
+    # Goals 30 and 50 steps away, within the 60 beyond which a goal is planned for
+    observations = th.tensor([[0.0, 0.0, 0.0, 0.0, 3.0, 0.0], [2.0, 0.0, 2.0, 0.0, 7.0, 0.0]])
+    retargeted = planner.retarget(observations)
+    assert read_rows == [2]
+    assert th.equal(retargeted, observations) and retargeted is not observations
 
 
 def test_the_training_graph_is_built_again_every_so_often():
