@@ -167,27 +167,30 @@ class FourierFeaturesExtractor(BaseFeaturesExtractor):
     The observation mapped to [-1, 1] as ``BoxNormalizeExtractor`` does, followed by its sines and cosines at
     octave frequencies: [x, sin(2^k pi x), cos(2^k pi x)] for k < ``n_frequencies`` (the positional encoding of NeRF,
     Mildenhall et al., 2020; Fourier features, Tancik et al., 2020). Small MLPs of such features can draw sharper edges
-    than MLPs of x alone, such as a hole's rim beside a one-cell gap. A coordinate with an infinite bound is not in
-    [-1, 1], so it gets no sines: its frequencies are 0 (constant features).
+    than MLPs of x alone, such as a hole's rim beside a one-cell gap. Only the coordinates with finite bounds
+    (``bounded_coordinates``) get sines: a standardised one is not in [-1, 1], and its octaves would draw no edge.
 
     :param observation_space: a Box observation space
-    :param n_frequencies: number of octaves k; the features are (1 + 2 * n_frequencies) times the observation's size.
-        0 gives the normalised observation alone, as ``BoxNormalizeExtractor``
+    :param n_frequencies: number of octaves k; the features are the observation and 2 * n_frequencies per bounded
+        coordinate. 0 gives the normalised observation alone, as ``BoxNormalizeExtractor``
     """
 
     frequencies: th.Tensor
+    bounded: th.Tensor
 
     def __init__(self, observation_space: spaces.Box, n_frequencies: int = 4) -> None:
         if n_frequencies < 0:
             raise ValueError(f"n_frequencies must be a number of octaves >= 0, got {n_frequencies}")
-        obs_dim = int(np.prod(observation_space.shape))
-        super().__init__(observation_space, obs_dim * (1 + 2 * n_frequencies))
+        bounded = bounded_coordinates(observation_space)
+        super().__init__(observation_space, bounded.size + 2 * n_frequencies * int(bounded.sum()))
         self.normalize = BoxNormalizeExtractor(observation_space)
-        bounded = th.as_tensor(bounded_coordinates(observation_space), dtype=th.float32)
+        # Where every coordinate is bounded, all of them (no copy); else the bounded ones
+        self.register_buffer("bounded", None if bounded.all() else th.as_tensor(bounded.nonzero()[0]))
         octaves = np.pi * 2.0 ** th.arange(n_frequencies, dtype=th.float32)
-        self.register_buffer("frequencies", bounded.unsqueeze(1) * octaves)  # (obs_dim, n_frequencies)
+        self.register_buffer("frequencies", octaves.expand(int(bounded.sum()), -1).clone())  # (n_bounded, n_frequencies)
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
         x = self.normalize(observations)
-        angles = (x.unsqueeze(-1) * self.frequencies).flatten(start_dim=1)
+        bounded = x if self.bounded is None else x[:, self.bounded]
+        angles = (bounded.unsqueeze(-1) * self.frequencies).flatten(start_dim=1)
         return th.cat([x, th.sin(angles), th.cos(angles)], dim=1)

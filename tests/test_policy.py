@@ -281,7 +281,10 @@ def test_unbounded_observation_space_builds_without_warnings():
         # The default extractor: Fourier features
         fourier = make_model(Unbounded(gym.make(ENV_ID)), seed=0).actor.features_extractor
     assert isinstance(fourier, FourierFeaturesExtractor)
-    assert th.all(fourier.frequencies[0] == 0) and th.all(fourier.frequencies[1] > 0)  # no sines where unbounded
+    # Sines of the bounded coordinate alone: the observation and 2 * 4 octaves of its second coordinate
+    assert fourier.features_dim == 2 + 2 * 4 and th.equal(fourier.bounded, th.tensor([1]))
+    features = fourier(th.tensor([[100.0, 1.0], [-100.0, 1.0]]))
+    th.testing.assert_close(features[0, 1:], features[1, 1:])
 
 
 def test_fourier_features_extractor(tmp_path):
@@ -297,10 +300,15 @@ def test_fourier_features_extractor(tmp_path):
         FourierFeaturesExtractor(space, n_frequencies=-1)
     # No octave: the normalised observation alone, as BoxNormalizeExtractor
     np.testing.assert_allclose(FourierFeaturesExtractor(space, n_frequencies=0)(th.tensor([[1.0, 3.0]]))[0].numpy(), x)
-    # An unbounded coordinate gets no sines (sin 0, cos 0), a bounded one does
+    # An unbounded coordinate gets no sines, a bounded one does
     half_bounded = spaces.Box(np.array([0.0, -np.inf]), np.array([4.0, np.inf]), dtype=np.float32)
-    features = FourierFeaturesExtractor(half_bounded, n_frequencies=1)(th.tensor([[1.0, 5.0]]))[0].numpy()
-    np.testing.assert_allclose(features, [-0.5, 5.0, np.sin(-np.pi / 2), 0.0, np.cos(-np.pi / 2), 1.0], atol=1e-6)
+    extractor = FourierFeaturesExtractor(half_bounded, n_frequencies=1)
+    assert extractor.features_dim == 4
+    features = extractor(th.tensor([[1.0, 5.0]]))[0].numpy()
+    np.testing.assert_allclose(features, [-0.5, 5.0, np.sin(-np.pi / 2), np.cos(-np.pi / 2)], atol=1e-6)
+    # ... and none where no coordinate is bounded
+    unbounded = spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float32)
+    assert FourierFeaturesExtractor(unbounded).features_dim == 3
     # Every network of RFPG takes it, and the model learns, saves and loads with it
     kwargs = dict(features_extractor_class=FourierFeaturesExtractor, features_extractor_kwargs=dict(n_frequencies=3))
     model = make_model(policy_kwargs=dict(net_arch=[16, 16], **kwargs), seed=0)
