@@ -1,9 +1,11 @@
-"""The check of a saved model's file that ``RFPG.load`` makes before SB3 reads it."""
+"""The checks of a saved model's file that ``RFPG.load`` makes before and while SB3 reads it."""
 
+import contextlib
 import io
 import json
 import pathlib
 import zipfile
+from collections.abc import Iterator
 from typing import Any
 
 # The algorithm of this package that saves the policies of each of its modules
@@ -64,3 +66,22 @@ def check_model_file(
             f"sb3_rfpg.{algorithm}.load reads it."
         )
     return data
+
+
+@contextlib.contextmanager
+def network_shapes_checked(path: str | pathlib.Path | io.BufferedIOBase) -> Iterator[None]:
+    """
+    Turn torch's size mismatch, where the networks saved in ``path`` have other shapes than those built from the
+    model's settings, into a ``ValueError`` that says what to do.
+    """
+    try:
+        yield
+    except RuntimeError as error:
+        if "size mismatch" not in str(error):
+            raise
+        raise ValueError(
+            f"The networks saved in {path} have other shapes than those RFPG builds from the model's settings: it was "
+            "saved by a version of sb3-rfpg whose networks see other features of the observation (before 1.1, unbounded "
+            "coordinates had constant sines and cosines), or custom_objects changed its policy_kwargs. Load it with the "
+            "version that saved it, or train it again."
+        ) from error

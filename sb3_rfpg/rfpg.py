@@ -21,7 +21,7 @@ from sb3_rfpg.exploration import HeldRandomActions, deploys_target, stored_outco
 from sb3_rfpg.features import check_observation_space, is_goal_space
 from sb3_rfpg.goals import GoalStateQuantityReplayBuffer, replay_buffer_class_for
 from sb3_rfpg.imagination import Imagination
-from sb3_rfpg.model_file import check_model_file
+from sb3_rfpg.model_file import check_model_file, network_shapes_checked
 from sb3_rfpg.policies import Actor, MlpPolicy, MultiInputPolicy, RFPGPolicy, ValueNet
 from sb3_rfpg.targets import TrainingBatch, outcome_bounded
 from sb3_rfpg.waypoints import WaypointPlanner
@@ -505,7 +505,8 @@ class RFPG(OffPolicyAlgorithm):
         **kwargs,
     ) -> SelfRFPG:
         check_model_file(path, cls.policy_aliases["MlpPolicy"].__module__)
-        return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
+        with network_shapes_checked(path):
+            return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         super().set_env(env, force_reset=force_reset)

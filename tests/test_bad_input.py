@@ -100,6 +100,15 @@ def test_corrupt_model_file(tmp_path):
         RFPG.load(tmp_path / "bad_data.zip")
 
 
+def test_model_with_other_network_shapes(tmp_path):
+    # As a model saved by a version whose networks saw other features: a clear error, and the file stays as it was
+    make_model(seed=0).save(tmp_path / "rfpg.zip")
+    before = (tmp_path / "rfpg.zip").read_bytes()
+    with pytest.raises(ValueError, match=r"rfpg\.zip have other shapes .* Load it with the version that saved it"):
+        RFPG.load(tmp_path / "rfpg.zip", custom_objects={"policy_kwargs": {"net_arch": [8]}})
+    assert (tmp_path / "rfpg.zip").read_bytes() == before
+
+
 @pytest.mark.parametrize("algorithm", [DDPG, TD3, SAC])
 def test_model_of_another_algorithm(tmp_path, algorithm):
     algorithm("MlpPolicy", ENV_ID, learning_starts=10, policy_kwargs=dict(net_arch=[8])).save(tmp_path / "other.zip")
