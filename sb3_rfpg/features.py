@@ -176,7 +176,7 @@ class FourierFeaturesExtractor(BaseFeaturesExtractor):
     """
 
     frequencies: th.Tensor
-    bounded: th.Tensor
+    bounded: th.Tensor | None
 
     def __init__(self, observation_space: spaces.Box, n_frequencies: int = 4) -> None:
         if n_frequencies < 0:
